@@ -1,0 +1,1 @@
+//! navsim: a fast headless 2D LiDAR navigation world.

@@ -1,0 +1,6 @@
+//! One module per subcommand: each has an `Args` struct (clap) and a `run` function.
+
+pub mod bench;
+pub mod demo;
+pub mod render;
+pub mod sim;

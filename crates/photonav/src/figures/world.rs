@@ -1,0 +1,1 @@
+//! Top-down pictures of a navigation world.

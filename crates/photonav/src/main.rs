@@ -1,0 +1,42 @@
+//! `photonav`: the command-line front of the photonav toolkit.
+//!
+//! The binary only parses arguments, wires library crates together and prints; every
+//! piece of physics or learning lives in a library crate (`navsim`, `dfbsa`, ...).
+
+mod cmd;
+mod figures;
+mod fsutil;
+
+use clap::{Parser, Subcommand};
+
+/// Photonic spiking TD3 agents for mapless robot navigation.
+#[derive(Parser)]
+#[command(name = "photonav", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Replay an action file in a scenario and print one JSON line per step.
+    Sim(cmd::sim::SimArgs),
+    /// Draw a scenario (and optionally a replayed episode) as PNG + SVG.
+    Render(cmd::render::RenderArgs),
+    /// Measure this machine's speed on the standard workloads.
+    Bench(cmd::bench::BenchArgs),
+}
+
+fn main() {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Some(Command::Sim(a)) => cmd::sim::run(&a),
+        Some(Command::Render(a)) => cmd::render::run(&a),
+        Some(Command::Bench(a)) => cmd::bench::run(&a),
+        None => cmd::demo::run(),
+    };
+    if let Err(e) = result {
+        eprintln!("error: {e:#}");
+        std::process::exit(1);
+    }
+}
