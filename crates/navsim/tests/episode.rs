@@ -1,0 +1,239 @@
+//! Episodes: rewards, termination, truncation, resets, determinism, moving obstacles.
+
+use navsim::geometry::Vec2;
+use navsim::{Env, Pose, Scenario, shaping_reward};
+use proptest::prelude::*;
+
+fn scenario(extra: &str) -> Scenario {
+    let text = format!("[world]\nwidth = 10.0\nheight = 10.0\nboundary_walls = true\n{extra}");
+    Scenario::from_toml(&text, "<test>", None).unwrap()
+}
+
+fn arena() -> Scenario {
+    Scenario::from_file(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenarios/arena.toml"
+    ))
+    .unwrap()
+}
+
+#[test]
+fn shaping_reward_by_hand() {
+    // v = 0.75, ω = −0.4, nearest reading 0.6 m: 0.375 − 0.2 − 0.2 = −0.025.
+    assert!((shaping_reward(0.75, -0.4, 0.6) - (-0.025)).abs() < 1e-12);
+    // Beyond 1 m the obstacle term vanishes.
+    assert!((shaping_reward(1.0, 0.0, 1.5) - 0.5).abs() < 1e-12);
+    // In a step: straight at full speed in the open, far from walls.
+    let mut env = Env::new(scenario(""), 0);
+    env.reset_to(Pose::new(-1.0, 0.0, 0.0), Vec2::new(4.0, 0.0), false)
+        .unwrap();
+    let o = env.step([1.0, 0.0]);
+    assert!(!o.done());
+    let min = env.readings().iter().copied().fold(f64::INFINITY, f64::min);
+    assert!(min > 1.0);
+    assert!((o.reward - 0.5).abs() < 1e-12, "{}", o.reward);
+    // Pose after the step, goal distance and heading error in the observation.
+    assert!((env.pose().x - (-0.9)).abs() < 1e-12);
+    assert!((env.obs()[20] - 4.9).abs() < 1e-12);
+    assert!(env.obs()[21].abs() < 1e-12);
+    assert_eq!(&env.obs()[22..], &[1.0, 0.0]);
+}
+
+#[test]
+fn goal_reward_and_termination() {
+    let mut env = Env::new(scenario(""), 0);
+    env.reset_to(Pose::new(0.0, 0.0, 0.0), Vec2::new(0.35, 0.0), false)
+        .unwrap();
+    // 0.1 m forward leaves 0.25 m < 0.3 m tolerance.
+    let o = env.step([1.0, 0.0]);
+    assert!(o.reached && o.terminated && !o.truncated && !o.collided);
+    assert_eq!(o.reward, 100.0);
+}
+
+#[test]
+fn collision_by_reading_and_by_overlap() {
+    // Wall face at x = 5: starting at x = 4.5 heading +x, one step at 1 m/s leaves 0.4 m,
+    // a second leaves 0.3 m < 0.35 m.
+    let mut env = Env::new(scenario(""), 0);
+    env.reset_to(Pose::new(4.5, 0.0, 0.0), Vec2::new(-4.0, 0.0), false)
+        .unwrap();
+    let o = env.step([1.0, 0.0]);
+    assert!(!o.collided, "0.4 m is still clear");
+    let o = env.step([1.0, 0.0]);
+    assert!(o.collided && o.terminated && !o.reached);
+    assert_eq!(o.reward, -100.0);
+    // Backing into a wall is not seen by the front LiDAR, but the robot disc overlaps it.
+    let mut env = Env::new(scenario(""), 0);
+    env.reset_to(
+        Pose::new(4.85, 0.0, std::f64::consts::PI),
+        Vec2::new(-4.0, 0.0),
+        false,
+    )
+    .unwrap();
+    let o = env.step([-1.0, 0.0]);
+    assert!(
+        o.collided,
+        "disc of radius 0.2 at x = 4.85 overlaps the wall at x = 5"
+    );
+}
+
+#[test]
+fn goal_wins_over_collision() {
+    // The goal sits 0.25 m from a wall: the step that reaches it (x = 4.7) also reads 0.3 m.
+    let mut env = Env::new(scenario(""), 0);
+    env.reset_to(Pose::new(4.6, 0.0, 0.0), Vec2::new(4.75, 0.0), false)
+        .unwrap();
+    let o = env.step([1.0, 0.0]);
+    let min = env.readings().iter().copied().fold(f64::INFINITY, f64::min);
+    assert!(min < 0.35);
+    assert!(o.reached && !o.collided);
+    assert_eq!(o.reward, 100.0);
+}
+
+#[test]
+fn truncation_is_not_terminal() {
+    let mut env = Env::new(scenario("[episode]\nmax_steps = 5\n"), 0);
+    env.reset_to(Pose::new(0.0, 0.0, 0.0), Vec2::new(4.0, 4.0), false)
+        .unwrap();
+    for k in 1..=5 {
+        let o = env.step([-1.0, 0.5]); // turn in place
+        assert_eq!(o.truncated, k == 5);
+        assert!(!o.terminated);
+    }
+}
+
+#[test]
+fn same_seed_same_episodes() {
+    let run = |seed| {
+        let mut env = Env::new(arena(), seed);
+        let mut trace = Vec::new();
+        for _ in 0..5 {
+            trace.extend_from_slice(env.reset().unwrap());
+            for k in 0..50 {
+                let o = env.step([0.3, ((k as f64) * 0.37).sin()]);
+                trace.extend_from_slice(env.obs());
+                trace.push(o.reward);
+                if o.done() {
+                    break;
+                }
+            }
+        }
+        trace
+    };
+    assert_eq!(run(11), run(11));
+    assert_ne!(run(11), run(12));
+}
+
+#[test]
+fn noise_is_seeded_and_clipped() {
+    let s = scenario("[lidar]\nnoise_std = 0.05\n");
+    let obs = |seed| {
+        let mut env = Env::new(s.clone(), seed);
+        env.reset_to(Pose::new(0.0, 0.0, 0.0), Vec2::new(4.0, 4.0), false)
+            .unwrap();
+        env.readings().to_vec()
+    };
+    assert_eq!(obs(1), obs(1));
+    assert_ne!(obs(1), obs(2));
+    let quiet = {
+        let mut env = Env::new(scenario(""), 1);
+        env.reset_to(Pose::new(0.0, 0.0, 0.0), Vec2::new(4.0, 4.0), false)
+            .unwrap();
+        env.readings().to_vec()
+    };
+    let noisy = obs(1);
+    let mean_dev = noisy
+        .iter()
+        .zip(&quiet)
+        .map(|(a, b)| (a - b).abs())
+        .sum::<f64>()
+        / noisy.len() as f64;
+    // E|N(0, σ)| = σ·√(2/π) ≈ 0.04 (readings capped at 10 m pull it down a little).
+    assert!(mean_dev > 0.02 && mean_dev < 0.06, "{mean_dev}");
+    assert!(noisy.iter().all(|r| (0.1..=10.0).contains(r)));
+}
+
+#[test]
+fn dynamic_obstacle_moves_as_specified() {
+    let s = scenario(
+        "[[dynamic]]\nradius = 0.25\nwaypoints = [[-3.0, 3.0], [3.0, 3.0]]\nspeed = 0.3\n",
+    );
+    let mut env = Env::new(s, 0);
+    env.reset_to(Pose::new(0.0, -3.0, 0.0), Vec2::new(4.0, -4.0), false)
+        .unwrap();
+    for _ in 0..100 {
+        env.step([-1.0, 0.0]);
+    }
+    // 100 steps of 0.1 s at 0.3 m/s: 3 m along the path from (−3, 3).
+    let c = env.world().dynamic_shapes()[0].center();
+    assert!((c - Vec2::new(0.0, 3.0)).norm() < 1e-9, "{c:?}");
+    // A robot in its way is hit.
+    let s = scenario(
+        "[[dynamic]]\nradius = 0.25\nwaypoints = [[-3.0, 0.0], [3.0, 0.0]]\nspeed = 0.3\n",
+    );
+    let mut env = Env::new(s, 0);
+    env.reset_to(
+        Pose::new(-1.0, 0.0, std::f64::consts::PI),
+        Vec2::new(4.0, 4.0),
+        false,
+    )
+    .unwrap();
+    let mut hit = false;
+    for _ in 0..100 {
+        if env.step([-1.0, 0.0]).collided {
+            hit = true;
+            break;
+        }
+    }
+    assert!(hit);
+}
+
+#[test]
+fn curriculum_radius_limits_goals() {
+    let mut env = Env::new(arena(), 5);
+    env.set_goal_radius(Some(1.5));
+    for _ in 0..200 {
+        env.reset().unwrap();
+        let d = (env.goal() - env.pose().position()).norm();
+        assert!((0.75 - 1e-12..=1.5 + 1e-12).contains(&d), "{d}");
+    }
+}
+
+#[test]
+fn task_scenarios_are_fixed() {
+    for task in ["task1", "task2"] {
+        let path = format!("{}/../../scenarios/{task}.toml", env!("CARGO_MANIFEST_DIR"));
+        let mut a = Env::new(Scenario::from_file(&path).unwrap(), 1);
+        let mut b = Env::new(Scenario::from_file(&path).unwrap(), 99);
+        assert_eq!(a.reset_task().unwrap(), b.reset_task().unwrap());
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(3000))]
+    /// No reset starts in collision, and every observation is finite and within range.
+    #[test]
+    fn reset_is_never_in_collision(seed in any::<u64>()) {
+        for file in ["arena", "dynamic", "office"] {
+            let s = Scenario::from_file(format!("{}/../../scenarios/{file}.toml", env!("CARGO_MANIFEST_DIR"))).unwrap();
+            let mut env = Env::new(s, seed);
+            let obs = env.reset().unwrap().to_vec();
+            let robot = env.scenario().spec.robot.clone();
+            let min = env.readings().iter().copied().fold(f64::INFINITY, f64::min);
+            prop_assert!(min >= robot.collision_distance, "{file}: reading {min}");
+            prop_assert!(env.world().clearance(env.pose().position(), 1.0) > robot.radius);
+            prop_assert!(obs.iter().all(|v| v.is_finite()));
+            prop_assert!(obs[..20].iter().all(|r| (0.1..=10.0).contains(r)));
+            prop_assert!(obs[21].abs() <= std::f64::consts::PI);
+            prop_assert!(obs[20] > robot.goal_tolerance);
+            // A few random steps keep the observation in range too.
+            for k in 0..5 {
+                let o = env.step([((seed >> k) & 1) as f64 * 2.0 - 1.0, 0.5]);
+                let obs = env.obs();
+                prop_assert!(obs.iter().all(|v| v.is_finite()));
+                prop_assert!((0.0..=1.0).contains(&obs[22]) && (-1.0..=1.0).contains(&obs[23]));
+                if o.done() { break; }
+            }
+        }
+    }
+}
