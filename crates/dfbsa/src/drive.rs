@@ -1,0 +1,306 @@
+//! Injection waveforms S_ext(t): trains of rectangular or Gaussian pulses.
+//!
+//! A drive tells the integrator its value and its next discontinuity, so that steps end
+//! exactly on pulse edges and quiet stretches can be crossed in large steps.
+
+use crate::error::{Error, Result};
+
+/// Something that injects photons: S_ext(t) ≥ 0, piecewise smooth.
+pub trait Drive {
+    /// Injected photon number at time `t` (s). At an edge, the value just after it.
+    fn s_ext(&self, t: f64) -> f64;
+    /// The first time strictly after `t` where S_ext(t) may be discontinuous (or
+    /// `f64::INFINITY`). Steps never cross it.
+    fn next_break(&self, t: f64) -> f64;
+}
+
+/// No injection.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct NoDrive;
+
+impl Drive for NoDrive {
+    fn s_ext(&self, _t: f64) -> f64 {
+        0.0
+    }
+    fn next_break(&self, _t: f64) -> f64 {
+        f64::INFINITY
+    }
+}
+
+/// Pulse shape of the injection.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum PulseShape {
+    /// Constant amplitude for `width`, zero elsewhere.
+    #[default]
+    Rectangular,
+    /// A Gaussian of FWHM `width`, centred 1.5·width after the start and cut to
+    /// [start, start + 3·width] (the cut loses < 0.2 % of the peak).
+    Gaussian,
+}
+
+impl PulseShape {
+    /// Length of the time span a pulse of `width` occupies.
+    pub fn extent(&self, width: f64) -> f64 {
+        match self {
+            PulseShape::Rectangular => width,
+            PulseShape::Gaussian => 3.0 * width,
+        }
+    }
+
+    /// Unit-amplitude envelope at time `dt` after the start of a pulse of `width`.
+    #[inline]
+    pub fn envelope(&self, dt: f64, width: f64) -> f64 {
+        match self {
+            PulseShape::Rectangular => {
+                if (0.0..width).contains(&dt) {
+                    1.0
+                } else {
+                    0.0
+                }
+            }
+            PulseShape::Gaussian => {
+                if (0.0..3.0 * width).contains(&dt) {
+                    let x = (dt - 1.5 * width) / width;
+                    // FWHM = width: exp(−4 ln2 · x²).
+                    (-4.0 * std::f64::consts::LN_2 * x * x).exp()
+                } else {
+                    0.0
+                }
+            }
+        }
+    }
+}
+
+/// One injected pulse.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Pulse {
+    /// Start time, s.
+    pub start: f64,
+    /// Peak injected photon number S_ext.
+    pub amplitude: f64,
+}
+
+/// A train of same-shape, same-width, non-overlapping pulses.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PulseTrain {
+    shape: PulseShape,
+    width: f64,
+    pulses: Vec<Pulse>,
+}
+
+impl PulseTrain {
+    /// A train; pulses are sorted by start. Errors on a width ≤ 0, a negative or
+    /// non-finite amplitude, or overlapping pulses.
+    pub fn new(shape: PulseShape, width: f64, mut pulses: Vec<Pulse>) -> Result<PulseTrain> {
+        if !(width.is_finite() && width > 0.0) {
+            return Err(Error::range("pulse", "width", width, "must be > 0"));
+        }
+        for p in &pulses {
+            if !(p.amplitude.is_finite() && p.amplitude >= 0.0) {
+                return Err(Error::range(
+                    "pulse",
+                    "amplitude",
+                    p.amplitude,
+                    "must be >= 0",
+                ));
+            }
+            if !p.start.is_finite() {
+                return Err(Error::range("pulse", "start", p.start, "must be finite"));
+            }
+        }
+        pulses.sort_by(|a, b| a.start.total_cmp(&b.start));
+        let ext = shape.extent(width);
+        for w in pulses.windows(2) {
+            if w[1].start < w[0].start + ext {
+                return Err(Error::Invalid {
+                    source_name: "pulse train".into(),
+                    message: format!(
+                        "pulses at {:.4e} s and {:.4e} s overlap (each spans {:.4e} s)",
+                        w[0].start, w[1].start, ext
+                    ),
+                });
+            }
+        }
+        Ok(PulseTrain {
+            shape,
+            width,
+            pulses,
+        })
+    }
+
+    /// Time-multiplexed samples: pulse `j` starts at `t0 + j·period` with amplitude
+    /// `amplitudes[j]`. Errors unless 0 < width and the pulse fits in the period.
+    pub fn multiplexed(
+        shape: PulseShape,
+        width: f64,
+        period: f64,
+        t0: f64,
+        amplitudes: &[f64],
+    ) -> Result<PulseTrain> {
+        check_slot(shape, width, period)?;
+        let pulses = amplitudes
+            .iter()
+            .enumerate()
+            .map(|(j, &a)| Pulse {
+                start: t0 + j as f64 * period,
+                amplitude: a,
+            })
+            .collect();
+        PulseTrain::new(shape, width, pulses)
+    }
+
+    /// The pulses, sorted by start.
+    pub fn pulses(&self) -> &[Pulse] {
+        &self.pulses
+    }
+
+    /// Pulse shape.
+    pub fn shape(&self) -> PulseShape {
+        self.shape
+    }
+
+    /// Pulse width (FWHM for Gaussians), s.
+    pub fn width(&self) -> f64 {
+        self.width
+    }
+
+    /// Index of the last pulse starting at or before `t`.
+    #[inline]
+    fn index_at(&self, t: f64) -> Option<usize> {
+        let i = self.pulses.partition_point(|p| p.start <= t);
+        i.checked_sub(1)
+    }
+}
+
+/// Checks that a pulse of `width` fits in a multiplexing `period`.
+pub fn check_slot(shape: PulseShape, width: f64, period: f64) -> Result<()> {
+    if !(width.is_finite() && width > 0.0) {
+        return Err(Error::range("pulse", "width", width, "must be > 0"));
+    }
+    if !(period.is_finite() && period > shape.extent(width)) {
+        let allowed = format!("must be > the pulse's extent ({:e} s)", shape.extent(width));
+        return Err(Error::range("pulse", "period", period, &allowed));
+    }
+    Ok(())
+}
+
+impl Drive for PulseTrain {
+    #[inline]
+    fn s_ext(&self, t: f64) -> f64 {
+        match self.index_at(t) {
+            Some(i) => {
+                let p = &self.pulses[i];
+                p.amplitude * self.shape.envelope(t - p.start, self.width)
+            }
+            None => 0.0,
+        }
+    }
+
+    #[inline]
+    fn next_break(&self, t: f64) -> f64 {
+        let ext = self.shape.extent(self.width);
+        let (end, next) = match self.index_at(t) {
+            Some(i) => (self.pulses[i].start + ext, self.pulses.get(i + 1)),
+            None => (f64::NEG_INFINITY, self.pulses.first()),
+        };
+        if end > t {
+            end
+        } else {
+            next.map_or(f64::INFINITY, |p| p.start)
+        }
+    }
+}
+
+/// An arbitrary sampled waveform, linearly interpolated (used for recorded inputs).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SampledDrive {
+    t0: f64,
+    dt: f64,
+    values: Vec<f64>,
+}
+
+impl SampledDrive {
+    /// Samples `values` (photons, ≥ 0) at `t0 + i·dt`; zero outside.
+    pub fn new(t0: f64, dt: f64, values: Vec<f64>) -> Result<SampledDrive> {
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(Error::range("sampled drive", "dt", dt, "must be > 0"));
+        }
+        if let Some(v) = values.iter().find(|v| !(v.is_finite() && **v >= 0.0)) {
+            return Err(Error::range("sampled drive", "value", *v, "must be >= 0"));
+        }
+        Ok(SampledDrive { t0, dt, values })
+    }
+}
+
+impl Drive for SampledDrive {
+    fn s_ext(&self, t: f64) -> f64 {
+        let x = (t - self.t0) / self.dt;
+        if x < 0.0 || self.values.is_empty() {
+            return 0.0;
+        }
+        let i = x.floor() as usize;
+        if i + 1 >= self.values.len() {
+            return if i + 1 == self.values.len() {
+                self.values[i]
+            } else {
+                0.0
+            };
+        }
+        let f = x - i as f64;
+        self.values[i] * (1.0 - f) + self.values[i + 1] * f
+    }
+
+    fn next_break(&self, t: f64) -> f64 {
+        // Kinks at every sample: steps end on them so the interpolation stays exact.
+        let x = ((t - self.t0) / self.dt).floor() + 1.0;
+        let n = self.values.len() as f64;
+        if x < 0.0 {
+            self.t0
+        } else if x <= n {
+            let b = self.t0 + x * self.dt;
+            if b > t {
+                b
+            } else {
+                self.t0 + (x + 1.0) * self.dt
+            }
+        } else {
+            f64::INFINITY
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rectangular_train_values_and_breaks() {
+        let tr =
+            PulseTrain::multiplexed(PulseShape::Rectangular, 1.0, 5.0, 0.0, &[2.0, 3.0]).unwrap();
+        assert_eq!(tr.s_ext(-0.1), 0.0);
+        assert_eq!(tr.s_ext(0.0), 2.0);
+        assert_eq!(tr.s_ext(0.99), 2.0);
+        assert_eq!(tr.s_ext(1.0), 0.0);
+        assert_eq!(tr.s_ext(5.5), 3.0);
+        assert_eq!(tr.next_break(-1.0), 0.0);
+        assert_eq!(tr.next_break(0.0), 1.0);
+        assert_eq!(tr.next_break(1.0), 5.0);
+        assert_eq!(tr.next_break(6.0), f64::INFINITY);
+    }
+
+    #[test]
+    fn gaussian_peaks_at_centre_with_fwhm() {
+        let s = PulseShape::Gaussian;
+        assert!((s.envelope(1.5, 1.0) - 1.0).abs() < 1e-12);
+        assert!((s.envelope(1.0, 1.0) - 0.5).abs() < 1e-12);
+        assert!((s.envelope(2.0, 1.0) - 0.5).abs() < 1e-12);
+    }
+
+    #[test]
+    fn width_must_fit_period() {
+        let e = PulseTrain::multiplexed(PulseShape::Rectangular, 5e-9, 5e-9, 0.0, &[1.0]);
+        assert!(e.unwrap_err().to_string().contains("period"));
+        assert!(PulseTrain::multiplexed(PulseShape::Rectangular, -1.0, 5.0, 0.0, &[1.0]).is_err());
+        assert!(PulseTrain::multiplexed(PulseShape::Rectangular, 1.0, 5.0, 0.0, &[-1.0]).is_err());
+    }
+}

@@ -1,0 +1,274 @@
+//! Time integration of the rate equations.
+//!
+//! [`Integrator`] is an adaptive *exponential* (integrating-factor) scheme. Each equation
+//! of [`crate::model`] is dx/dt = a·x + b with b ≥ 0; over a step h with a, b frozen its
+//! exact solution is x·e^{ah} + b·h·φ₁(ah), φ₁(z) = (e^z − 1)/z > 0. That update is
+//! unconditionally stable for the stiff photon equation (|a| up to ~10¹² s⁻¹ at spike
+//! peaks, where classical RK4 needs h ≲ 0.1 ps) and maps non-negative states to
+//! non-negative states, so N₁, N₂, S ≥ 0 by construction.
+//!
+//! Per step: freeze (a, b) at the start, take a half step to the midpoint, re-freeze there
+//! and take the full step from the start (second order: the midpoint rule on ∫a dt). The
+//! first-order step with start coefficients comes almost free and their difference is the
+//! error estimate; the step grows or shrinks to keep it within tolerance (small steps on
+//! spike flanks, up to [`Tolerances::h_max`] in quiet stretches). Steps end exactly on
+//! the drive's discontinuities (pulse edges).
+//!
+//! [`rk4`] is the classical fixed-step Runge–Kutta method, kept as the reference the tests
+//! check the adaptive scheme against (at h = 0.01 ps).
+
+use crate::drive::Drive;
+use crate::error::{Error, Result};
+use crate::model::{Coeffs, State, Yamada};
+use crate::noise::Langevin;
+
+/// Error control of the adaptive integrator.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Tolerances {
+    /// Relative tolerance per component.
+    pub rtol: f64,
+    /// Absolute tolerance on N₁, N₂, m⁻³.
+    pub atol_n: f64,
+    /// Absolute tolerance on S, photons.
+    pub atol_s: f64,
+    /// Largest step, s.
+    pub h_max: f64,
+}
+
+impl Default for Tolerances {
+    /// Tight enough for 1 % agreement with the fine RK4 reference on spike time, peak and
+    /// width (see the tests), loose enough for ~10⁴ channel-samples/s.
+    fn default() -> Self {
+        Tolerances {
+            rtol: 5e-4,
+            atol_n: 1e20,
+            atol_s: 1.0,
+            h_max: 50e-12,
+        }
+    }
+}
+
+/// One accepted step, handed to observers. [`StepInfo::at`] interpolates inside it.
+#[derive(Debug, Clone, Copy)]
+pub struct StepInfo {
+    /// Start of the step, s.
+    pub t0: f64,
+    /// End of the step, s.
+    pub t: f64,
+    /// State at the start.
+    pub y0: State,
+    /// State at the end.
+    pub y: State,
+    /// Injected photons at the end of the step, taken from inside the step (so at a
+    /// pulse's trailing edge it is still the pulse's value).
+    pub s_ext: f64,
+    coeffs: Coeffs,
+}
+
+impl StepInfo {
+    /// The state at `t` in [t0, t], from the step's frozen midpoint coefficients (exact
+    /// at both ends up to the step's error).
+    pub fn at(&self, t: f64) -> State {
+        let h = (t - self.t0).clamp(0.0, self.t - self.t0);
+        exp_update(&self.y0, &self.coeffs, h)
+    }
+}
+
+/// φ₁(z) = (e^z − 1)/z, with its limit 1 at z = 0.
+#[inline]
+fn phi1(z: f64) -> f64 {
+    if z.abs() < 1e-8 {
+        1.0 + 0.5 * z
+    } else {
+        z.exp_m1() / z
+    }
+}
+
+#[inline]
+fn exp_update(y: &State, c: &Coeffs, h: f64) -> State {
+    let f = |x: f64, a: f64, b: f64| {
+        let z = a * h;
+        x * z.exp() + b * h * phi1(z)
+    };
+    State {
+        n1: f(y.n1, c.a[0], c.b[0]),
+        n2: f(y.n2, c.a[1], c.b[1]),
+        s: f(y.s, c.a[2], c.b[2]),
+    }
+}
+
+/// Statistics of one integration.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Stats {
+    /// Accepted steps.
+    pub steps: u64,
+    /// Rejected steps.
+    pub rejected: u64,
+}
+
+/// The adaptive exponential integrator. Keeps its step size between calls, so a long run
+/// split into pieces behaves like one run.
+#[derive(Debug, Clone)]
+pub struct Integrator {
+    tol: Tolerances,
+    h: f64,
+    stats: Stats,
+}
+
+impl Integrator {
+    /// An integrator with tolerances `tol`.
+    pub fn new(tol: Tolerances) -> Integrator {
+        Integrator {
+            tol,
+            h: 1e-12,
+            stats: Stats::default(),
+        }
+    }
+
+    /// Steps taken so far.
+    pub fn stats(&self) -> Stats {
+        self.stats
+    }
+
+    /// Integrates `y` from `t0` to `t1` under `drive`, calling `observe` after every
+    /// accepted step. With `noise`, adds spontaneous-emission (Langevin) noise to S after
+    /// each step. Errors only if the state stops being finite (it cannot for inputs in
+    /// range) or the step size collapses.
+    pub fn run<D: Drive + ?Sized>(
+        &mut self,
+        model: &Yamada,
+        y: &mut State,
+        t0: f64,
+        t1: f64,
+        drive: &D,
+        mut noise: Option<&mut Langevin>,
+        mut observe: impl FnMut(&StepInfo),
+    ) -> Result<()> {
+        let h_max = match noise.as_deref() {
+            // Noise increments need a bounded step to resolve the diffusion.
+            Some(n) => self.tol.h_max.min(n.h_max()),
+            None => self.tol.h_max,
+        };
+        let mut t = t0;
+        let mut brk = drive.next_break(t);
+        while t < t1 {
+            while brk <= t {
+                brk = drive.next_break(t);
+            }
+            let limit = t1.min(brk);
+            let mut h = self.h.min(h_max);
+            let mut hits_limit = false;
+            // Within 10 as of the limit counts as reaching it (no sliver steps).
+            if limit - (t + h) < 1e-17 {
+                h = limit - t;
+                hits_limit = true;
+            }
+            // Inside a segment the drive is smooth; sample it strictly inside so edges
+            // belong to the segment being integrated.
+            let s0 = drive.s_ext(t);
+            let c0 = model.coeffs(y, s0);
+            let half = exp_update(y, &c0, 0.5 * h);
+            let sm = drive.s_ext(t + 0.5 * h);
+            let cm = model.coeffs(&half, sm);
+            let high = exp_update(y, &cm, h);
+            let low = exp_update(y, &c0, h);
+            let err = error_norm(&self.tol, y, &high, &low);
+            if !err.is_finite() || err > 1.0 {
+                self.stats.rejected += 1;
+                let f = if err.is_finite() {
+                    (0.9 / err.sqrt()).max(0.2)
+                } else {
+                    0.1
+                };
+                self.h = h * f;
+                if self.h < 1e-20 {
+                    return Err(Error::NotFound(format!(
+                        "integrator step size collapsed at t = {t:e} s (state {y:?})"
+                    )));
+                }
+                continue;
+            }
+            self.stats.steps += 1;
+            let t_new = if hits_limit { limit } else { t + h };
+            let mut y_new = high;
+            if let Some(n) = noise.as_deref_mut() {
+                n.kick(model, &mut y_new, h);
+            }
+            let s_end = if hits_limit && limit == brk {
+                drive.s_ext(t + h * (1.0 - 1e-9))
+            } else {
+                drive.s_ext(t_new)
+            };
+            let info = StepInfo {
+                t0: t,
+                t: t_new,
+                y0: *y,
+                y: y_new,
+                s_ext: s_end,
+                coeffs: cm,
+            };
+            *y = y_new;
+            t = t_new;
+            observe(&info);
+            // The error estimate is O(h²) (it measures the first-order step), hence ^½.
+            let grow = if err > 0.0 {
+                (0.9 / err.sqrt()).clamp(0.2, 4.0)
+            } else {
+                4.0
+            };
+            // A step cut short by an edge says nothing about the step size; keep the old one.
+            if !hits_limit || h * grow > self.h {
+                self.h = (h * grow).min(h_max);
+            }
+        }
+        if !y.is_physical() {
+            return Err(Error::NotFound(format!("state became unphysical: {y:?}")));
+        }
+        Ok(())
+    }
+}
+
+#[inline]
+fn error_norm(tol: &Tolerances, y: &State, high: &State, low: &State) -> f64 {
+    let e = |x0: f64, hi: f64, lo: f64, atol: f64| {
+        (hi - lo).abs() / (atol + tol.rtol * x0.abs().max(hi.abs()))
+    };
+    e(y.n1, high.n1, low.n1, tol.atol_n)
+        .max(e(y.n2, high.n2, low.n2, tol.atol_n))
+        .max(e(y.s, high.s, low.s, tol.atol_s))
+}
+
+/// Classical fixed-step RK4 from `t0` to `t1` with step `dt` (the reference solution;
+/// stable only for dt ≲ 0.1 ps through spikes). Calls `observe(t, state, s_ext)` after
+/// every step.
+pub fn rk4<D: Drive + ?Sized>(
+    model: &Yamada,
+    y: &mut State,
+    t0: f64,
+    t1: f64,
+    dt: f64,
+    drive: &D,
+    mut observe: impl FnMut(f64, &State, f64),
+) {
+    let n = ((t1 - t0) / dt).round() as u64;
+    let add = |y: &State, k: &State, f: f64| State {
+        n1: y.n1 + f * k.n1,
+        n2: y.n2 + f * k.n2,
+        s: y.s + f * k.s,
+    };
+    for i in 0..n {
+        let t = t0 + i as f64 * dt;
+        // Stages sample the drive strictly inside the step, so edges on the grid are exact.
+        let eps = 1e-6 * dt;
+        let k1 = model.derivative(y, drive.s_ext(t + eps));
+        let k2 = model.derivative(&add(y, &k1, 0.5 * dt), drive.s_ext(t + 0.5 * dt));
+        let k3 = model.derivative(&add(y, &k2, 0.5 * dt), drive.s_ext(t + 0.5 * dt));
+        let k4 = model.derivative(&add(y, &k3, dt), drive.s_ext(t + dt - eps));
+        *y = State {
+            n1: y.n1 + dt / 6.0 * (k1.n1 + 2.0 * k2.n1 + 2.0 * k3.n1 + k4.n1),
+            n2: y.n2 + dt / 6.0 * (k1.n2 + 2.0 * k2.n2 + 2.0 * k3.n2 + k4.n2),
+            s: y.s + dt / 6.0 * (k1.s + 2.0 * k2.s + 2.0 * k3.s + k4.s),
+        };
+        observe(t + dt, y, drive.s_ext(t + dt - eps));
+    }
+}

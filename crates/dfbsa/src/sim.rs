@@ -1,0 +1,159 @@
+//! One simulation run: integrate, detect spikes on S − S_ext, optionally record a trace.
+
+use crate::detect::{Detector, OnlineDetector, Spike};
+use crate::drive::Drive;
+use crate::error::Result;
+use crate::integrate::{Integrator, Stats, StepInfo, Tolerances};
+use crate::model::{State, Yamada};
+use crate::noise::Langevin;
+
+/// A recorded time series of one laser (uniformly sampled, or at every integrator step).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Trace {
+    /// Times, s.
+    pub t: Vec<f64>,
+    /// Injected photons S_ext.
+    pub s_ext: Vec<f64>,
+    /// Intracavity photons S.
+    pub s: Vec<f64>,
+    /// Gain-region carrier density N₁, m⁻³.
+    pub n1: Vec<f64>,
+    /// Absorber carrier density N₂, m⁻³.
+    pub n2: Vec<f64>,
+}
+
+impl Trace {
+    fn push(&mut self, t: f64, y: &State, s_ext: f64) {
+        self.t.push(t);
+        self.s_ext.push(s_ext);
+        self.s.push(y.s);
+        self.n1.push(y.n1);
+        self.n2.push(y.n2);
+    }
+
+    /// The laser's output above the injection, S − S_ext, per sample.
+    pub fn output(&self) -> Vec<f64> {
+        self.s.iter().zip(&self.s_ext).map(|(s, e)| s - e).collect()
+    }
+
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        self.t.len()
+    }
+
+    /// True when nothing was recorded.
+    pub fn is_empty(&self) -> bool {
+        self.t.is_empty()
+    }
+}
+
+/// How to record a trace.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Record {
+    /// Nothing (fastest).
+    None,
+    /// Every accepted integrator step (non-uniform in time).
+    Steps,
+    /// Uniform samples every `dt` seconds (interpolated inside steps).
+    Every(f64),
+}
+
+/// Options of a run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RunOptions {
+    /// Integrator tolerances.
+    pub tol: Tolerances,
+    /// Spike detector.
+    pub detector: Detector,
+    /// Trace recording.
+    pub record: Record,
+}
+
+impl Default for RunOptions {
+    fn default() -> Self {
+        RunOptions {
+            tol: Tolerances::default(),
+            detector: Detector::default(),
+            record: Record::None,
+        }
+    }
+}
+
+/// What a run produced.
+#[derive(Debug, Clone, Default)]
+pub struct RunResult {
+    /// Detected spikes (peak time, peak of S − S_ext).
+    pub spikes: Vec<Spike>,
+    /// The trace, when recorded.
+    pub trace: Option<Trace>,
+    /// State at the end.
+    pub end: State,
+    /// Integrator statistics.
+    pub stats: Stats,
+}
+
+/// Simulates `model` from `y0` at `t0` to `t1` under `drive`, detecting spikes.
+/// `on_step` sees every accepted step (for extra bookkeeping such as per-pulse peaks).
+pub fn simulate<D: Drive + ?Sized>(
+    model: &Yamada,
+    y0: State,
+    t0: f64,
+    t1: f64,
+    drive: &D,
+    opts: &RunOptions,
+    noise: Option<&mut Langevin>,
+    mut on_step: impl FnMut(&StepInfo),
+) -> Result<RunResult> {
+    let mut y = y0;
+    let mut it = Integrator::new(opts.tol);
+    let mut det = OnlineDetector::new(opts.detector);
+    let mut spikes = Vec::new();
+    let mut trace = match opts.record {
+        Record::None => None,
+        _ => {
+            let mut tr = Trace::default();
+            tr.push(t0, &y0, drive.s_ext(t0));
+            Some(tr)
+        }
+    };
+    // Sample k sits at t0 + k·dt (computed, not accumulated, so it does not drift).
+    let mut k = 1u64;
+    let sample_time = |k: u64| match opts.record {
+        Record::Every(dt) => t0 + k as f64 * dt,
+        _ => f64::INFINITY,
+    };
+    it.run(model, &mut y, t0, t1, drive, noise, |st| {
+        if let Some(s) = det.push(st.t, st.y.s, st.s_ext) {
+            spikes.push(s);
+        }
+        if let Some(tr) = trace.as_mut() {
+            match opts.record {
+                Record::Steps => tr.push(st.t, &st.y, st.s_ext),
+                Record::Every(_) => loop {
+                    let ts = sample_time(k);
+                    if ts > st.t {
+                        break;
+                    }
+                    let se = if ts == st.t {
+                        st.s_ext
+                    } else {
+                        drive.s_ext(ts)
+                    };
+                    tr.push(ts, &st.at(ts), se);
+                    k += 1;
+                },
+                Record::None => {}
+            }
+        }
+        on_step(st);
+    })?;
+    if let Some(s) = det.finish() {
+        spikes.push(s);
+    }
+    Ok(RunResult {
+        spikes,
+        trace,
+        end: y,
+        stats: it.stats(),
+    })
+}
