@@ -253,3 +253,25 @@ fn spike_shape_matches_reference() {
     assert!(rel(s[0].peak, 1.62e7) < 0.01, "{s:?}");
     assert!(rel(s[0].fwhm, 11e-12) < 0.05, "{s:?}");
 }
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(24))]
+    /// N1, N2, S stay finite and ≥ 0 at every step for any bias and input in range.
+    #[test]
+    fn states_never_negative_or_nan(
+        frac in 0.3f64..3.0,
+        amps in proptest::collection::vec(0.0f64..1e8, 1..4),
+        width_ps in 5.0f64..1000.0,
+        gaussian in proptest::bool::ANY,
+    ) {
+        let shape = if gaussian { PulseShape::Gaussian } else { RECT };
+        let width = width_ps * 1e-12;
+        let period = shape.extent(width) + 1e-9;
+        let train = PulseTrain::multiplexed(shape, width, period, 0.1e-9, &amps).unwrap();
+        let r = neuron(frac).run(&train, 0.1e-9 + amps.len() as f64 * period, Record::Steps).unwrap();
+        let tr = r.trace.unwrap();
+        for v in tr.s.iter().chain(&tr.n1).chain(&tr.n2) {
+            proptest::prop_assert!(v.is_finite() && *v >= 0.0, "{v}");
+        }
+    }
+}

@@ -1,0 +1,335 @@
+//! An array of N independent lasers, each fed a time-multiplexed sequence of samples.
+//!
+//! Sample `j` of a channel is a pulse starting at `j·period` with peak S_ext = k·u, where
+//! u ≥ 0 is the layer input and k is calibrated per device so that u = V_th sits at that
+//! device's measured excitation threshold. A spike belongs to the sample whose slot
+//! `[j·period, (j+1)·period)` holds its peak. Channels are simulated in parallel (rayon);
+//! results do not depend on the thread count.
+
+use crate::detect::{Detector, OnlineDetector};
+use crate::drive::{Drive, PulseShape, PulseTrain, check_slot};
+use crate::error::{Error, Result};
+use crate::integrate::Tolerances;
+use crate::neuron::Neuron;
+use crate::noise::{Langevin, NoiseConfig, Stream, normal, rng};
+use crate::params::{Bias, DeviceParams};
+use crate::sim::{Record, RunOptions, Trace, simulate};
+use rayon::prelude::*;
+
+/// Settings of a [`LaserArray`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ArrayConfig {
+    /// Number of lasers.
+    pub channels: usize,
+    /// Pulse width, s (FWHM for Gaussian pulses).
+    pub width: f64,
+    /// Sample period (time-multiplexing slot), s; must exceed the pulse's extent.
+    pub period: f64,
+    /// Pulse shape.
+    pub shape: PulseShape,
+    /// Input that sits at the excitation threshold (V_th).
+    pub v_th: f64,
+    /// Bias of every device (before any spread).
+    pub bias: Bias,
+    /// Spike detector.
+    pub detector: Detector,
+    /// Integrator tolerances.
+    pub tol: Tolerances,
+    /// Non-idealities (all off by default).
+    pub noise: NoiseConfig,
+}
+
+impl Default for ArrayConfig {
+    /// 128 lasers at 0.95 I_th, 100 ps rectangular pulses every 5 ns, V_th = 1.
+    fn default() -> Self {
+        ArrayConfig {
+            channels: 128,
+            width: 100e-12,
+            period: 5e-9,
+            shape: PulseShape::Rectangular,
+            v_th: 1.0,
+            bias: Bias::default(),
+            detector: Detector::default(),
+            tol: Tolerances::default(),
+            noise: NoiseConfig::default(),
+        }
+    }
+}
+
+impl ArrayConfig {
+    /// Checks every field's range.
+    pub fn validate(&self) -> Result<()> {
+        if self.channels == 0 {
+            return Err(Error::range("array", "channels", 0.0, "must be >= 1"));
+        }
+        check_slot(self.shape, self.width, self.period)?;
+        if !(self.v_th.is_finite() && self.v_th > 0.0) {
+            return Err(Error::range("array", "v_th", self.v_th, "must be > 0"));
+        }
+        if !(self.detector.threshold.is_finite() && self.detector.threshold > 0.0) {
+            return Err(Error::range(
+                "array",
+                "detector.threshold",
+                self.detector.threshold,
+                "must be > 0",
+            ));
+        }
+        self.noise.validate()
+    }
+}
+
+/// One calibrated device of the array.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Channel {
+    /// The device at its (possibly spread) bias.
+    pub neuron: Neuron,
+    /// Measured excitation threshold for the array's pulse, photons.
+    pub threshold_photons: f64,
+    /// Calibration S_ext = k·u, photons per unit input.
+    pub k: f64,
+}
+
+/// What one channel produced.
+#[derive(Debug, Clone, Default)]
+pub struct ChannelOutput {
+    /// Spikes per sample.
+    pub spikes: Vec<u32>,
+    /// The trace, when asked for.
+    pub trace: Option<Trace>,
+}
+
+/// What the whole array produced.
+#[derive(Debug, Clone, Default)]
+pub struct ArrayOutput {
+    /// Spike counts, `[sample][channel]` (the layout of the inputs).
+    pub spikes: Vec<Vec<u32>>,
+    /// Per-channel traces when asked for, `[channel]`.
+    pub traces: Option<Vec<Trace>>,
+}
+
+impl ArrayOutput {
+    /// True where a sample made a channel spike, `[sample][channel]`.
+    pub fn spiked(&self) -> Vec<Vec<bool>> {
+        self.spikes
+            .iter()
+            .map(|r| r.iter().map(|&n| n > 0).collect())
+            .collect()
+    }
+}
+
+/// N calibrated DFB-SA lasers.
+#[derive(Debug, Clone)]
+pub struct LaserArray {
+    config: ArrayConfig,
+    channels: Vec<Channel>,
+}
+
+impl LaserArray {
+    /// Builds and calibrates the array: applies the seeded per-device spread (if any) and
+    /// finds each device's excitation threshold by bisection.
+    pub fn new(params: &DeviceParams, config: ArrayConfig) -> Result<LaserArray> {
+        config.validate()?;
+        let opts = RunOptions {
+            tol: config.tol,
+            detector: config.detector,
+            record: Record::None,
+        };
+        let ns = &config.noise;
+        let make = |c: usize| -> Result<Neuron> {
+            let mut p = *params;
+            let mut bias = config.bias;
+            if ns.bias_spread_rel > 0.0 || ns.gain_spread_rel > 0.0 {
+                let mut r = rng(ns.seed, c as u64, Stream::Device);
+                // Clamped so a 3σ+ draw cannot make a parameter non-positive.
+                let fb = (1.0 + ns.bias_spread_rel * normal(&mut r)).max(0.1);
+                let fg = (1.0 + ns.gain_spread_rel * normal(&mut r)).max(0.1);
+                bias = Bias::MilliAmps(config.bias.current(params)? * 1e3 * fb);
+                p.gain_region.gain_coefficient *= fg;
+            }
+            Ok(Neuron::new(&p, bias)?.with_options(opts))
+        };
+        let calibrate = |neuron: Neuron| -> Result<Channel> {
+            let threshold_photons = neuron.excitation_threshold(config.shape, config.width)?;
+            Ok(Channel {
+                neuron,
+                threshold_photons,
+                k: threshold_photons / config.v_th,
+            })
+        };
+        let spread = ns.bias_spread_rel > 0.0 || ns.gain_spread_rel > 0.0;
+        let channels = if spread {
+            (0..config.channels)
+                .into_par_iter()
+                .map(|c| calibrate(make(c)?))
+                .collect::<Result<_>>()?
+        } else {
+            // Identical devices: one calibration serves all.
+            vec![calibrate(make(0)?)?; config.channels]
+        };
+        Ok(LaserArray { config, channels })
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &ArrayConfig {
+        &self.config
+    }
+
+    /// The calibrated channels.
+    pub fn channels(&self) -> &[Channel] {
+        &self.channels
+    }
+
+    /// Runs channel `c` on its input sequence `u` (one value per sample), recording a
+    /// trace as asked.
+    pub fn run_channel(&self, c: usize, u: &[f64], record: Record) -> Result<ChannelOutput> {
+        let cfg = &self.config;
+        let ch = self.channels.get(c).ok_or_else(|| {
+            Error::range(
+                "array",
+                "channel",
+                c as f64,
+                &format!("must be < {}", cfg.channels),
+            )
+        })?;
+        if let Some((j, v)) = u
+            .iter()
+            .enumerate()
+            .find(|(_, v)| !(v.is_finite() && **v >= 0.0))
+        {
+            return Err(Error::range(
+                "array input",
+                &format!("u[{j}][{c}]"),
+                *v,
+                "must be >= 0",
+            ));
+        }
+        let ns = &cfg.noise;
+        let mut amps: Vec<f64> = u.iter().map(|&x| ch.k * x).collect();
+        if ns.injection_rel_sigma > 0.0 {
+            let mut r = rng(ns.seed, c as u64, Stream::Injection);
+            for a in &mut amps {
+                *a *= (1.0 + ns.injection_rel_sigma * normal(&mut r)).max(0.0);
+            }
+        }
+        let train = PulseTrain::multiplexed(cfg.shape, cfg.width, cfg.period, 0.0, &amps)?;
+        let model = ch.neuron.model();
+        let opts = RunOptions {
+            tol: cfg.tol,
+            detector: cfg.detector,
+            record,
+        };
+        let mut langevin = (ns.langevin > 0.0)
+            .then(|| Langevin::new(ns.langevin, rng(ns.seed, c as u64, Stream::Langevin)));
+        let t_end = u.len() as f64 * cfg.period;
+
+        // Detector noise: the output is sampled like a scope, noise added, then detected.
+        let mut scope = (ns.detector_sigma > 0.0).then(|| {
+            (
+                OnlineDetector::new(cfg.detector),
+                rng(ns.seed, c as u64, Stream::Detector),
+                1u64,
+                Vec::new(),
+            )
+        });
+        let r = simulate(
+            model,
+            model.rest_state(),
+            0.0,
+            t_end,
+            &train,
+            &opts,
+            langevin.as_mut(),
+            |st| {
+                if let Some((det, r, k, found)) = scope.as_mut() {
+                    loop {
+                        let ts = *k as f64 * ns.detector_dt;
+                        if ts > st.t {
+                            break;
+                        }
+                        let y = st.at(ts);
+                        let noisy = y.s + ns.detector_sigma * normal(r);
+                        if let Some(s) = det.push(ts, noisy, train.s_ext(ts)) {
+                            found.push(s);
+                        }
+                        *k += 1;
+                    }
+                }
+            },
+        )?;
+        let spikes_found = match scope {
+            Some((mut det, _, _, mut found)) => {
+                found.extend(det.finish());
+                found
+            }
+            None => r.spikes,
+        };
+        let mut spikes = vec![0u32; u.len()];
+        for s in spikes_found {
+            let j =
+                ((s.time / cfg.period).floor().max(0.0) as usize).min(u.len().saturating_sub(1));
+            if !spikes.is_empty() {
+                spikes[j] += 1;
+            }
+        }
+        Ok(ChannelOutput {
+            spikes,
+            trace: r.trace,
+        })
+    }
+
+    /// Runs the whole array on `inputs[sample][channel]` (u ≥ 0), channels in parallel;
+    /// with `record` other than [`Record::None`] also returns every channel's trace.
+    pub fn run(&self, inputs: &[Vec<f64>], record: Record) -> Result<ArrayOutput> {
+        let n = self.config.channels;
+        if let Some((j, row)) = inputs.iter().enumerate().find(|(_, r)| r.len() != n) {
+            return Err(Error::Invalid {
+                source_name: "array input".into(),
+                message: format!(
+                    "sample {j} has {} values, expected {n} (one per channel)",
+                    row.len()
+                ),
+            });
+        }
+        let outs: Vec<ChannelOutput> = (0..n)
+            .into_par_iter()
+            .map(|c| {
+                let u: Vec<f64> = inputs.iter().map(|row| row[c]).collect();
+                self.run_channel(c, &u, record)
+            })
+            .collect::<Result<_>>()?;
+        let mut spikes = vec![vec![0u32; n]; inputs.len()];
+        for (c, o) in outs.iter().enumerate() {
+            for (j, &s) in o.spikes.iter().enumerate() {
+                spikes[j][c] = s;
+            }
+        }
+        let traces = match record {
+            Record::None => None,
+            _ => Some(
+                outs.into_iter()
+                    .map(|o| o.trace.unwrap_or_default())
+                    .collect(),
+            ),
+        };
+        Ok(ArrayOutput { spikes, traces })
+    }
+}
+
+/// The standard speed workload's inputs: `samples × channels` values in [0, 2·V_th) from a
+/// fixed hash, so about half the samples spike.
+pub fn standard_workload(channels: usize, samples: usize, v_th: f64) -> Vec<Vec<f64>> {
+    (0..samples)
+        .map(|j| {
+            (0..channels)
+                .map(|c| {
+                    // SplitMix64 of (j, c): deterministic, no RNG state to share.
+                    let mut z = ((j as u64) << 32 | c as u64).wrapping_add(0x9E37_79B9_7F4A_7C15);
+                    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+                    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+                    z ^= z >> 31;
+                    2.0 * v_th * (z >> 11) as f64 / (1u64 << 53) as f64
+                })
+                .collect()
+        })
+        .collect()
+}
