@@ -134,6 +134,8 @@ impl Integrator {
     /// accepted step. With `noise`, adds spontaneous-emission (Langevin) noise to S after
     /// each step. Errors only if the state stops being finite (it cannot for inputs in
     /// range) or the step size collapses.
+    // Model, state, span, drive, noise and observer are all distinct inputs of one run.
+    #[allow(clippy::too_many_arguments)]
     pub fn run<D: Drive + ?Sized>(
         &mut self,
         model: &Yamada,

@@ -94,6 +94,8 @@ pub struct RunResult {
 
 /// Simulates `model` from `y0` at `t0` to `t1` under `drive`, detecting spikes.
 /// `on_step` sees every accepted step (for extra bookkeeping such as per-pulse peaks).
+// Model, state, span, drive, noise and observer are all distinct inputs of one run.
+#[allow(clippy::too_many_arguments)]
 pub fn simulate<D: Drive + ?Sized>(
     model: &Yamada,
     y0: State,

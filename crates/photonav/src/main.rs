@@ -25,6 +25,10 @@ enum Command {
     Render(cmd::render::RenderArgs),
     /// Measure this machine's speed on the standard workloads.
     Bench(cmd::bench::BenchArgs),
+    /// DFB-SA laser neuron: response, threshold, self-pulsation, demo figures.
+    Laser(cmd::laser::LaserArgs),
+    /// Energy and latency of the laser layer (the paper's estimate).
+    Energy(cmd::energy::EnergyArgs),
 }
 
 fn main() {
@@ -33,6 +37,8 @@ fn main() {
         Some(Command::Sim(a)) => cmd::sim::run(&a),
         Some(Command::Render(a)) => cmd::render::run(&a),
         Some(Command::Bench(a)) => cmd::bench::run(&a),
+        Some(Command::Laser(a)) => cmd::laser::run(&a),
+        Some(Command::Energy(a)) => cmd::energy::run(&a),
         None => cmd::demo::run(),
     };
     if let Err(e) = result {

@@ -2,5 +2,7 @@
 
 pub mod bench;
 pub mod demo;
+pub mod energy;
+pub mod laser;
 pub mod render;
 pub mod sim;

@@ -3,6 +3,7 @@
 //! Every figure implements [`Figure`]; [`save`] renders it to `STEM.png` and `STEM.svg`.
 //! Text uses an embedded DejaVu Sans, so no system font configuration is needed.
 
+pub mod laser;
 pub mod world;
 
 use anyhow::{Context, Result, anyhow};
@@ -64,7 +65,8 @@ pub fn save(fig: &impl Figure, stem: &Path) -> Result<(PathBuf, PathBuf)> {
         let root = SVGBackend::with_string(&mut text, (w, h)).into_drawing_area();
         fig.draw(&root)
             .with_context(|| format!("drawing {}", svg.display()))?;
-        root.present().map_err(|e| anyhow!("rendering {}: {e}", svg.display()))?;
+        root.present()
+            .map_err(|e| anyhow!("rendering {}: {e}", svg.display()))?;
     }
     crate::fsutil::write_atomic(&svg, text.as_bytes())?;
     Ok((png, svg))

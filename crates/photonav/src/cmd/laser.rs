@@ -1,0 +1,524 @@
+//! `photonav laser`: the DFB-SA laser neuron (Yamada model) from the command line.
+
+use crate::figures::laser::{Band, FrequencyVsBias, Row, Series, Stack};
+use anyhow::{Context, Result, bail};
+use dfbsa::array::standard_workload;
+use dfbsa::drive::{Drive, Pulse};
+use dfbsa::neuron::{Regime, sweep_bias};
+use dfbsa::{
+    ArrayConfig, Bias, DeviceFile, DeviceParams, LaserArray, Neuron, PulseShape, PulseTrain,
+    Record, Trace,
+};
+use plotters::style::RGBColor;
+use serde_json::json;
+use std::path::PathBuf;
+
+/// Arguments of `photonav laser`.
+#[derive(clap::Args)]
+pub struct LaserArgs {
+    #[command(subcommand)]
+    command: LaserCommand,
+}
+
+#[derive(clap::Subcommand)]
+enum LaserCommand {
+    /// Drive the laser with rectangular pulses and report, per pulse, whether it spiked.
+    Respond(RespondArgs),
+    /// Find the excitation threshold (peak injected photons) of one pulse by bisection.
+    Threshold(ThresholdArgs),
+    /// Self-pulsation frequency at a bias current (0 when not self-pulsing).
+    Pulsation(PulsationArgs),
+    /// Write the neuron figures (threshold, integration, refractory, frequency vs bias,
+    /// Fig. 4-style panel) as PNG + SVG.
+    Demo(DemoArgs),
+}
+
+/// Device and bias options shared by the subcommands.
+#[derive(clap::Args)]
+struct DeviceOpts {
+    /// Device parameter file (TOML; Table 1 of the paper when omitted).
+    #[arg(long, value_name = "FILE")]
+    device: Option<PathBuf>,
+    /// Gain-region bias as a fraction of the threshold current.
+    #[arg(
+        long,
+        value_name = "F",
+        default_value_t = 0.95,
+        conflicts_with = "bias_ma"
+    )]
+    bias_frac: f64,
+    /// Gain-region bias in mA (instead of --bias-frac).
+    #[arg(long, value_name = "MA")]
+    bias_ma: Option<f64>,
+}
+
+impl DeviceOpts {
+    fn params(&self) -> Result<(DeviceParams, Option<Bias>)> {
+        match &self.device {
+            Some(p) => {
+                let f = DeviceFile::load(p)?;
+                Ok((f.params, f.bias))
+            }
+            None => Ok((DeviceParams::default(), None)),
+        }
+    }
+
+    fn neuron(&self, explicit_frac: bool) -> Result<Neuron> {
+        let (params, file_bias) = self.params()?;
+        let bias = match (self.bias_ma, file_bias, explicit_frac) {
+            (Some(ma), _, _) => Bias::MilliAmps(ma),
+            (None, Some(b), false) => b,
+            _ => Bias::ThresholdFraction(self.bias_frac),
+        };
+        let bias_err = |field: &str, v: f64| -> Result<()> {
+            if !(v.is_finite() && v > 0.0) {
+                bail!("--{field} = {v} must be > 0");
+            }
+            Ok(())
+        };
+        match bias {
+            Bias::MilliAmps(v) => bias_err("bias-ma", v)?,
+            Bias::ThresholdFraction(v) => bias_err("bias-frac", v)?,
+        }
+        Ok(Neuron::new(&params, bias)?)
+    }
+}
+
+fn parse_shape(s: &str) -> Result<PulseShape, String> {
+    match s {
+        "rect" | "rectangular" => Ok(PulseShape::Rectangular),
+        "gauss" | "gaussian" => Ok(PulseShape::Gaussian),
+        _ => Err(format!("unknown pulse shape '{s}' (use rect or gaussian)")),
+    }
+}
+
+fn width_s(width_ps: f64) -> Result<f64> {
+    if !(width_ps.is_finite() && width_ps > 0.0) {
+        bail!("--width-ps = {width_ps} must be > 0");
+    }
+    Ok(width_ps * 1e-12)
+}
+
+#[derive(clap::Args)]
+#[command(allow_negative_numbers = true)]
+struct RespondArgs {
+    #[command(flatten)]
+    device: DeviceOpts,
+    /// Pulse width, ps.
+    #[arg(long, value_name = "PS", default_value_t = 100.0)]
+    width_ps: f64,
+    /// Pulse period (time between pulse onsets), ns; must exceed the width.
+    #[arg(long, value_name = "NS", default_value_t = 5.0)]
+    period_ns: f64,
+    /// Peak injected photons S_ext of each pulse, comma-separated.
+    #[arg(
+        long,
+        value_name = "A,B,...",
+        value_delimiter = ',',
+        default_value = "4000,8000,17600"
+    )]
+    amplitudes: Vec<f64>,
+    /// Print one JSON object only.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(clap::Args)]
+#[command(allow_negative_numbers = true)]
+struct ThresholdArgs {
+    #[command(flatten)]
+    device: DeviceOpts,
+    /// Pulse width, ps (FWHM for Gaussian pulses).
+    #[arg(long, value_name = "PS", default_value_t = 100.0)]
+    width_ps: f64,
+    /// Pulse shape: rect or gaussian.
+    #[arg(long, value_parser = parse_shape, default_value = "rect")]
+    shape: PulseShape,
+    /// Print one JSON object only.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(clap::Args)]
+#[command(allow_negative_numbers = true)]
+struct PulsationArgs {
+    /// Device parameter file (TOML; Table 1 of the paper when omitted).
+    #[arg(long, value_name = "FILE")]
+    device: Option<PathBuf>,
+    /// Gain-region bias current, mA.
+    #[arg(long, value_name = "MA", default_value_t = 90.0)]
+    bias_ma: f64,
+    /// Print one JSON object only.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(clap::Args)]
+#[command(allow_negative_numbers = true)]
+struct DemoArgs {
+    #[command(flatten)]
+    device: DeviceOpts,
+    /// Output folder for the figures.
+    #[arg(long, value_name = "DIR", default_value = "laser-demo")]
+    out: PathBuf,
+    /// Inputs of the Fig. 4-style panel, in units of V_th (one pulse per 5 ns sample).
+    #[arg(
+        long,
+        value_name = "U,U,...",
+        value_delimiter = ',',
+        default_value = "0.4,1.3,0.9,0.0,2.0,0.7,1.1"
+    )]
+    train: Vec<f64>,
+}
+
+/// Runs `photonav laser`.
+pub fn run(args: &LaserArgs) -> Result<()> {
+    match &args.command {
+        LaserCommand::Respond(a) => respond(a),
+        LaserCommand::Threshold(a) => threshold(a),
+        LaserCommand::Pulsation(a) => pulsation(a),
+        LaserCommand::Demo(a) => demo(a),
+    }
+}
+
+fn explicit_frac() -> bool {
+    std::env::args().any(|a| a == "--bias-frac" || a.starts_with("--bias-frac="))
+}
+
+fn respond(a: &RespondArgs) -> Result<()> {
+    let n = a.device.neuron(explicit_frac())?;
+    let width = width_s(a.width_ps)?;
+    let period = a.period_ns * 1e-9;
+    if !(period.is_finite() && period > width) {
+        bail!(
+            "--period-ns = {} must be > the pulse width ({} ps)",
+            a.period_ns,
+            a.width_ps
+        );
+    }
+    if a.amplitudes.is_empty() {
+        bail!("--amplitudes: give at least one amplitude");
+    }
+    if let Some(v) = a.amplitudes.iter().find(|v| !(v.is_finite() && **v >= 0.0)) {
+        bail!("--amplitudes: {v} must be >= 0 (photons)");
+    }
+    let train =
+        PulseTrain::multiplexed(PulseShape::Rectangular, width, period, 0.0, &a.amplitudes)?;
+    let r = n.respond(&train, a.amplitudes.len() as f64 * period)?;
+    if a.json {
+        let pulses: Vec<_> = r
+            .iter()
+            .map(|p| json!({"amplitude": p.amplitude, "spiked": p.spikes > 0, "peak_photons": p.peak_photons}))
+            .collect();
+        println!(
+            "{}",
+            json!({"threshold_current_ma": n.threshold_current_ma(), "pulses": pulses})
+        );
+    } else {
+        println!(
+            "I_th = {:.3} mA, bias {:.3} mA ({:.3} I_th), {} ps pulses every {} ns",
+            n.threshold_current_ma(),
+            n.bias_ma(),
+            n.bias_ma() / n.threshold_current_ma(),
+            a.width_ps,
+            a.period_ns
+        );
+        for p in &r {
+            println!(
+                "  S_ext {:>12.1} photons -> {:<8} peak output {:.4e} photons",
+                p.amplitude,
+                if p.spikes > 0 { "spike" } else { "no spike" },
+                p.peak_photons
+            );
+        }
+    }
+    Ok(())
+}
+
+fn threshold(a: &ThresholdArgs) -> Result<()> {
+    let n = a.device.neuron(explicit_frac())?;
+    let t = n.excitation_threshold(a.shape, width_s(a.width_ps)?)?;
+    if a.json {
+        println!("{}", json!({"excitation_threshold_photons": t}));
+    } else {
+        println!(
+            "excitation threshold at {:.3} mA ({:.3} I_th), {} ps {:?} pulse: {t:.1} photons",
+            n.bias_ma(),
+            n.bias_ma() / n.threshold_current_ma(),
+            a.width_ps,
+            a.shape
+        );
+    }
+    Ok(())
+}
+
+fn pulsation(a: &PulsationArgs) -> Result<()> {
+    if !(a.bias_ma.is_finite() && a.bias_ma > 0.0) {
+        bail!("--bias-ma = {} must be > 0", a.bias_ma);
+    }
+    let params = match &a.device {
+        Some(p) => DeviceFile::load(p)?.params,
+        None => DeviceParams::default(),
+    };
+    let n = Neuron::new(&params, Bias::MilliAmps(a.bias_ma))?;
+    let f = n.self_pulsation_frequency()?.unwrap_or(0.0) / 1e9;
+    if a.json {
+        println!("{}", json!({"frequency_ghz": f}));
+    } else if f > 0.0 {
+        println!(
+            "{:.3} mA ({:.3} I_th): self-pulsing at {f:.3} GHz",
+            a.bias_ma,
+            a.bias_ma / n.threshold_current_ma()
+        );
+    } else {
+        let regime = n.regime()?;
+        println!(
+            "{:.3} mA ({:.3} I_th): not self-pulsing ({})",
+            a.bias_ma,
+            a.bias_ma / n.threshold_current_ma(),
+            regime.name()
+        );
+    }
+    Ok(())
+}
+
+/// Runs the standard speed workload once (128 lasers × 100 samples of 5 ns, 100 ps
+/// rectangular pulses, noiseless) and returns channel-samples per second. Calibration is
+/// set-up and is not timed.
+// Called by `photonav bench` (wired in on main); unused until then.
+#[allow(dead_code)]
+pub fn laser_channel_samples_per_s() -> Result<f64> {
+    let array = LaserArray::new(&DeviceParams::default(), ArrayConfig::default())?;
+    let inputs = standard_workload(128, 100, 1.0);
+    let t = std::time::Instant::now();
+    let out = array.run(&inputs, Record::None)?;
+    let secs = t.elapsed().as_secs_f64();
+    std::hint::black_box(out);
+    Ok((128 * 100) as f64 / secs)
+}
+
+const RED: RGBColor = RGBColor(214, 39, 40);
+const BLUE: RGBColor = RGBColor(31, 119, 180);
+const GREEN: RGBColor = RGBColor(44, 160, 44);
+const PURPLE: RGBColor = RGBColor(148, 103, 189);
+
+/// Input points of a drive over [0, t_end]: 1 ps samples with flat runs collapsed.
+fn input_points(drive: &impl Drive, t_end: f64) -> Vec<(f64, f64)> {
+    let n = (t_end / 1e-12).round() as usize;
+    let mut pts: Vec<(f64, f64)> = Vec::new();
+    for i in 0..=n {
+        let t = i as f64 * 1e-12;
+        let v = drive.s_ext(t);
+        let len = pts.len();
+        if len >= 2 && pts[len - 1].1 == v && pts[len - 2].1 == v {
+            pts[len - 1] = (t * 1e9, v);
+        } else {
+            pts.push((t * 1e9, v));
+        }
+    }
+    pts
+}
+
+fn series(label: &str, color: RGBColor, t: &[f64], v: impl Iterator<Item = f64>) -> Series {
+    Series {
+        label: label.into(),
+        color,
+        points: t.iter().map(|t| t * 1e9).zip(v).collect(),
+    }
+}
+
+/// Input / output panels for a pulse train (Fig. 2(e)–(g) style).
+fn io_figure(n: &Neuron, title: &str, train: &PulseTrain, t_end: f64) -> Result<Stack> {
+    let r = n.run(train, t_end, Record::Steps)?;
+    let tr = r.trace.unwrap_or_default();
+    Ok(Stack {
+        title: title.into(),
+        x_label: "Time (ns)".into(),
+        rows: vec![
+            Row {
+                y_label: "Injected S_ext (photons)".into(),
+                series: vec![Series {
+                    label: String::new(),
+                    color: RED,
+                    points: input_points(train, t_end),
+                }],
+            },
+            Row {
+                y_label: "Output S − S_ext (photons)".into(),
+                series: vec![series("", BLUE, &tr.t, tr.output().into_iter())],
+            },
+        ],
+    })
+}
+
+fn fig4_panel(n: &Neuron, train: &PulseTrain, t_end: f64, tr: &Trace) -> Stack {
+    let _ = n;
+    Stack {
+        title: "DFB-SA laser driven by a sample train (Fig. 4 style)".into(),
+        x_label: "Time (ns)".into(),
+        rows: vec![
+            Row {
+                y_label: "Injected S_ext (photons)".into(),
+                series: vec![Series {
+                    label: String::new(),
+                    color: RED,
+                    points: input_points(train, t_end),
+                }],
+            },
+            Row {
+                y_label: "Output S − S_ext (photons)".into(),
+                series: vec![series("", BLUE, &tr.t, tr.output().into_iter())],
+            },
+            Row {
+                y_label: "N1 (m⁻³)".into(),
+                series: vec![series("", GREEN, &tr.t, tr.n1.iter().copied())],
+            },
+            Row {
+                y_label: "N2 (m⁻³)".into(),
+                series: vec![series("", PURPLE, &tr.t, tr.n2.iter().copied())],
+            },
+        ],
+    }
+}
+
+fn train_of(shape: PulseShape, width: f64, pulses: &[(f64, f64)]) -> Result<PulseTrain> {
+    Ok(PulseTrain::new(
+        shape,
+        width,
+        pulses
+            .iter()
+            .map(|&(start, amplitude)| Pulse { start, amplitude })
+            .collect(),
+    )?)
+}
+
+fn demo(a: &DemoArgs) -> Result<()> {
+    let n = a.device.neuron(explicit_frac())?;
+    let rect = PulseShape::Rectangular;
+    let w = 100e-12;
+    let thr = n
+        .excitation_threshold(rect, w)
+        .context("calibrating the excitation threshold")?;
+    let out = &a.out;
+    let mut written = Vec::new();
+    let mut save =
+        |fig: &dyn Fn(&std::path::Path) -> Result<(PathBuf, PathBuf)>, stem: &str| -> Result<()> {
+            let (png, svg) = fig(&out.join(stem))?;
+            written.push(png);
+            written.push(svg);
+            Ok(())
+        };
+
+    // (e) threshold: sub-threshold, just above, and twice the threshold.
+    let tr = train_of(
+        rect,
+        w,
+        &[
+            (0.5e-9, 0.8 * thr),
+            (3.5e-9, 1.05 * thr),
+            (6.5e-9, 2.0 * thr),
+        ],
+    )?;
+    let f = io_figure(
+        &n,
+        &format!("Threshold: 0.8×, 1.05×, 2× the excitation threshold ({thr:.0} photons)"),
+        &tr,
+        9e-9,
+    )?;
+    save(&|p| crate::figures::save(&f, p), "fig2e_threshold")?;
+
+    // (f) temporal integration: one sub-threshold pulse, a pair 0.5 ns apart, a pair 3 ns apart.
+    let s = 0.7 * thr;
+    let tr = train_of(
+        rect,
+        w,
+        &[
+            (0.5e-9, s),
+            (4.0e-9, s),
+            (4.5e-9, s),
+            (8.0e-9, s),
+            (11.0e-9, s),
+        ],
+    )?;
+    let f = io_figure(
+        &n,
+        "Temporal integration: 0.7× threshold pulses, single / 0.5 ns apart / 3 ns apart",
+        &tr,
+        14e-9,
+    )?;
+    save(&|p| crate::figures::save(&f, p), "fig2f_integration")?;
+
+    // (g) refractory period: pairs of 2× pulses, second one 0.8 ns and 3 ns after the first.
+    let big = 2.0 * thr;
+    let refr = n.refractory_period(rect, w, big)?;
+    let tr = train_of(
+        rect,
+        w,
+        &[(0.5e-9, big), (1.4e-9, big), (5.0e-9, big), (8.0e-9, big)],
+    )?;
+    let f = io_figure(
+        &n,
+        &format!(
+            "Refractory period: 2× pulses 0.9 ns and 3 ns apart (absolute refractory {:.2} ns)",
+            refr * 1e9
+        ),
+        &tr,
+        11e-9,
+    )?;
+    save(&|p| crate::figures::save(&f, p), "fig2g_refractory")?;
+
+    // Frequency vs bias with regimes shaded.
+    let (params, _) = a.device.params()?;
+    let ith = params.threshold_current() * 1e3;
+    let biases: Vec<f64> = (0..=140).map(|i| 40.0 + 0.5 * i as f64).collect();
+    let sweep = sweep_bias(&params, &biases)?;
+    let color = |r: &Regime| match r {
+        Regime::Quiescent => RGBColor(190, 190, 190),
+        Regime::Excitable { .. } => RGBColor(120, 200, 120),
+        Regime::SelfPulsing { .. } => RGBColor(250, 180, 90),
+        Regime::ContinuousWave => RGBColor(140, 170, 230),
+    };
+    let bands: Vec<Band> = sweep
+        .iter()
+        .map(|p| Band {
+            from_ma: p.bias_ma - 0.25,
+            to_ma: p.bias_ma + 0.25,
+            name: p.regime.name().into(),
+            color: color(&p.regime),
+        })
+        .collect();
+    let points: Vec<(f64, f64)> = sweep
+        .iter()
+        .filter(|p| p.frequency_hz() > 0.0)
+        .map(|p| (p.bias_ma, p.frequency_hz() / 1e9))
+        .collect();
+    let f = FrequencyVsBias {
+        title: "Self-pulsation frequency vs bias (Yamada model, Table 1)".into(),
+        points,
+        bands,
+        threshold_ma: ith,
+    };
+    save(&|p| crate::figures::save(&f, p), "frequency_vs_bias")?;
+
+    // Fig. 4-style panel for the chosen train (u in units of V_th = the threshold).
+    if let Some(v) = a.train.iter().find(|v| !(v.is_finite() && **v >= 0.0)) {
+        bail!("--train: {v} must be >= 0");
+    }
+    let amps: Vec<f64> = a.train.iter().map(|u| u * thr).collect();
+    let period = 5e-9;
+    let train = PulseTrain::multiplexed(rect, w, period, 0.0, &amps)?;
+    let t_end = amps.len() as f64 * period;
+    let r = n.run(&train, t_end, Record::Steps)?;
+    let f = fig4_panel(&n, &train, t_end, &r.trace.unwrap_or_default());
+    save(&|p| crate::figures::save(&f, p), "fig4_panel")?;
+
+    println!(
+        "bias {:.3} mA ({:.3} I_th), excitation threshold {thr:.1} photons",
+        n.bias_ma(),
+        n.bias_ma() / ith
+    );
+    for p in &written {
+        println!("wrote {}", p.display());
+    }
+    Ok(())
+}
