@@ -65,8 +65,7 @@ pub fn save(fig: &impl Figure, stem: &Path) -> Result<(PathBuf, PathBuf)> {
         let root = SVGBackend::with_string(&mut text, (w, h)).into_drawing_area();
         fig.draw(&root)
             .with_context(|| format!("drawing {}", svg.display()))?;
-        root.present()
-            .map_err(|e| anyhow!("rendering {}: {e}", svg.display()))?;
+        root.present().map_err(|e| anyhow!("rendering {}: {e}", svg.display()))?;
     }
     crate::fsutil::write_atomic(&svg, text.as_bytes())?;
     Ok((png, svg))
