@@ -18,17 +18,34 @@ pub fn run(args: &BenchArgs) -> Result<()> {
     if !(args.seconds.is_finite() && args.seconds > 0.0 && args.seconds <= 600.0) {
         anyhow::bail!("--seconds must lie in (0, 600] (got {})", args.seconds);
     }
-    let env_steps = navsim::workload::env_steps_per_s(args.seconds);
-    let report = serde_json::json!({
-        "env_steps_per_s": env_steps.round(),
-    });
+    // (JSON field, value, what was timed)
+    let rows: Vec<(&str, f64, &str)> = vec![
+        (
+            "env_steps_per_s",
+            navsim::workload::env_steps_per_s(args.seconds),
+            "default arena, 180 rays, 4 random boxes, 2 moving discs, one core",
+        ),
+        (
+            "laser_channel_samples_per_s",
+            super::laser::laser_channel_samples_per_s()?,
+            "128 lasers x 100 samples of 5 ns, 100 ps pulses, noiseless, all cores",
+        ),
+    ];
     if args.json {
-        println!("{report}");
+        let map: serde_json::Map<String, serde_json::Value> = rows
+            .iter()
+            .map(|(k, v, _)| (k.to_string(), serde_json::json!(round3(*v))))
+            .collect();
+        println!("{}", serde_json::Value::Object(map));
     } else {
-        println!(
-            "env_steps_per_s  {:>12.0}  (default arena, 180 rays, 4 random boxes, 2 moving discs, one core)",
-            env_steps
-        );
+        for (k, v, what) in &rows {
+            println!("{k:<30} {v:>12.1}  ({what})");
+        }
     }
     Ok(())
+}
+
+/// Three significant decimals are plenty for a speed figure.
+fn round3(v: f64) -> f64 {
+    (v * 1000.0).round() / 1000.0
 }

@@ -285,8 +285,6 @@ fn pulsation(a: &PulsationArgs) -> Result<()> {
 /// Runs the standard speed workload once (128 lasers × 100 samples of 5 ns, 100 ps
 /// rectangular pulses, noiseless) and returns channel-samples per second. Calibration is
 /// set-up and is not timed.
-// Called by `photonav bench` (wired in on main); unused until then.
-#[allow(dead_code)]
 pub fn laser_channel_samples_per_s() -> Result<f64> {
     let array = LaserArray::new(&DeviceParams::default(), ArrayConfig::default())?;
     let inputs = standard_workload(128, 100, 1.0);
