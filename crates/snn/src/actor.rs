@@ -1,0 +1,336 @@
+//! The spiking Actor: `fc1 → LIF → fc2 → LIF → fc3 → mean over T → tanh`.
+
+use crate::encoding::{InputEncoding, OBS_DIM, default_input_scale, encode};
+use nn::{Dense, Lif, Param, Surrogate, activation};
+use rand::Rng;
+
+/// Width of the action.
+pub const ACTION_DIM: usize = 2;
+
+/// Everything that defines an Actor besides its weights.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ActorConfig {
+    /// Neurons in the first spiking layer.
+    pub h1: usize,
+    /// Neurons in the second spiking layer (the laser array: 128).
+    pub h2: usize,
+    /// Time steps T per control step.
+    pub steps: usize,
+    /// Membrane decay β.
+    pub beta: f32,
+    /// Threshold V_th.
+    pub v_th: f32,
+    /// Surrogate derivative used in training.
+    pub surrogate: Surrogate,
+    /// Keep `fc1` and `fc2` weights ≥ 0 (the photonic hardware constraint).
+    pub constrained: bool,
+    /// Direct (input width 24) or split-signed (26) input.
+    pub encoding: InputEncoding,
+    /// Fixed per-feature factor applied to the raw observation (24 values).
+    pub input_scale: Vec<f32>,
+}
+
+impl Default for ActorConfig {
+    fn default() -> Self {
+        ActorConfig {
+            h1: 128,
+            h2: 128,
+            steps: 1,
+            beta: 0.5,
+            v_th: 1.0,
+            surrogate: Surrogate::ArcTan { slope: 2.0 },
+            constrained: true,
+            encoding: InputEncoding::Direct,
+            input_scale: default_input_scale(),
+        }
+    }
+}
+
+/// Activations of one forward pass, kept for backward. Sequences are `[T, batch, n]`.
+#[derive(Clone, Debug, Default)]
+struct Cache {
+    batch: usize,
+    x: Vec<f32>,
+    i1: Vec<f32>,
+    u1: Vec<f32>,
+    s1: Vec<f32>,
+    i2: Vec<f32>,
+    u2: Vec<f32>,
+    s2: Vec<f32>,
+    o3: Vec<f32>,
+    action: Vec<f32>,
+}
+
+impl Cache {
+    fn resize(&mut self, cfg: &ActorConfig, batch: usize) {
+        if self.batch == batch && !self.x.is_empty() {
+            return;
+        }
+        let t = cfg.steps;
+        self.batch = batch;
+        self.x.resize(batch * cfg.encoding.input_dim(), 0.0);
+        self.i1.resize(batch * cfg.h1, 0.0);
+        for v in [&mut self.u1, &mut self.s1] {
+            v.resize(t * batch * cfg.h1, 0.0);
+        }
+        for v in [&mut self.i2, &mut self.u2, &mut self.s2] {
+            v.resize(t * batch * cfg.h2, 0.0);
+        }
+        self.o3.resize(t * batch * ACTION_DIM, 0.0);
+        self.action.resize(batch * ACTION_DIM, 0.0);
+    }
+}
+
+/// Backward scratch buffers.
+#[derive(Clone, Debug, Default)]
+struct Grads {
+    d_o3: Vec<f32>,
+    d_s2: Vec<f32>,
+    d_i2: Vec<f32>,
+    d_s1: Vec<f32>,
+    d_i1: Vec<f32>,
+}
+
+/// What one control step sends to the laser array, for `photonav act` and co-inference.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ActorTaps {
+    /// The action, in [−1, 1]².
+    pub action: [f32; ACTION_DIM],
+    /// Layer-2 input currents `fc2(s1)`, `[T, h2]` time-major (exactly `h2` values when T = 1).
+    pub layer2_current: Vec<f32>,
+    /// Layer-2 spikes (0 or 1), `[T, h2]` time-major.
+    pub layer2_spikes: Vec<f32>,
+}
+
+/// The spiking Actor (see the crate docs for the exact computation).
+#[derive(Clone, Debug)]
+pub struct SpikingActor {
+    /// Its configuration.
+    pub config: ActorConfig,
+    /// `Linear(in → h1)`, no bias, `W ≥ 0` when constrained.
+    pub fc1: Dense,
+    /// `Linear(h1 → h2)`, no bias, `W ≥ 0` when constrained.
+    pub fc2: Dense,
+    /// `Linear(h2 → 2)`, no bias, signed.
+    pub fc3: Dense,
+    /// LIF neurons of layer 1 (public so gradient checks can switch to a smooth forward).
+    pub lif1: Lif,
+    /// LIF neurons of layer 2.
+    pub lif2: Lif,
+    cache: Cache,
+    grads: Grads,
+    single: Cache,
+}
+
+impl SpikingActor {
+    /// A fresh Actor: PyTorch's default `nn.Linear` initialisation, then projected onto
+    /// `W ≥ 0` when constrained (as the PyTorch reference does). See
+    /// [`SpikingActor::calibrate_firing`] to set the starting firing rate from data.
+    pub fn new(config: ActorConfig, rng: &mut impl Rng) -> Self {
+        let fc1 = Dense::new(config.encoding.input_dim(), config.h1, false, rng);
+        let fc2 = Dense::new(config.h1, config.h2, false, rng);
+        let fc3 = Dense::new(config.h2, ACTION_DIM, false, rng);
+        Self::from_layers(config, fc1, fc2, fc3)
+    }
+
+    /// An Actor with the given layers (shapes must agree with `config`).
+    ///
+    /// # Panics
+    /// If a layer's shape or bias disagrees with `config`.
+    pub fn from_layers(config: ActorConfig, fc1: Dense, fc2: Dense, fc3: Dense) -> Self {
+        assert_eq!(
+            config.input_scale.len(),
+            OBS_DIM,
+            "input_scale must have 24 values"
+        );
+        assert!(config.steps >= 1, "T must be at least 1");
+        let shapes = [
+            (&fc1, [config.h1, config.encoding.input_dim()]),
+            (&fc2, [config.h2, config.h1]),
+            (&fc3, [ACTION_DIM, config.h2]),
+        ];
+        for (layer, shape) in shapes {
+            assert_eq!(layer.weight.shape, shape, "Actor layer shape");
+            assert!(layer.bias.is_none(), "Actor layers have no bias");
+        }
+        let lif = Lif::new(config.beta, config.v_th, config.surrogate);
+        let mut actor = SpikingActor {
+            config,
+            fc1,
+            fc2,
+            fc3,
+            lif1: lif,
+            lif2: lif,
+            cache: Cache::default(),
+            grads: Grads::default(),
+            single: Cache::default(),
+        };
+        actor.project();
+        actor
+    }
+
+    /// Runs `batch` raw observations (`[batch, 24]`) and returns the actions `[batch, 2]`.
+    /// Keeps the activations for [`SpikingActor::backward`].
+    pub fn forward(&mut self, obs: &[f32], batch: usize) -> &[f32] {
+        let mut cache = std::mem::take(&mut self.cache);
+        self.run(obs, batch, &mut cache);
+        self.cache = cache;
+        &self.cache.action
+    }
+
+    fn run(&self, obs: &[f32], batch: usize, c: &mut Cache) {
+        let cfg = &self.config;
+        let t = cfg.steps;
+        c.resize(cfg, batch);
+        encode(obs, batch, &cfg.input_scale, cfg.encoding, &mut c.x);
+        // Direct encoding: the input, and so fc1's current, is the same at every step.
+        self.fc1.forward(&c.x, batch, &mut c.i1);
+        self.lif1.forward(&c.i1, t, &mut c.s1, &mut c.u1);
+        self.fc2.forward(&c.s1, t * batch, &mut c.i2);
+        self.lif2.forward(&c.i2, t, &mut c.s2, &mut c.u2);
+        self.fc3.forward(&c.s2, t * batch, &mut c.o3);
+        // Decode: mean over T, then tanh.
+        c.action.fill(0.0);
+        for step in c.o3.chunks_exact(batch * ACTION_DIM) {
+            for (a, o) in c.action.iter_mut().zip(step) {
+                *a += o;
+            }
+        }
+        for a in &mut c.action {
+            *a = (*a / t as f32).tanh();
+        }
+    }
+
+    /// Backward for the loss gradient `d_action` (`[batch, 2]`) at the actions of the last
+    /// [`SpikingActor::forward`]: surrogate BPTT through both LIF layers, adding into the
+    /// weight gradients. The gradient is not taken with respect to the observation.
+    pub fn backward(&mut self, d_action: &[f32]) {
+        let (c, g) = (&self.cache, &mut self.grads);
+        let (b, t) = (c.batch, self.config.steps);
+        assert_eq!(
+            d_action.len(),
+            b * ACTION_DIM,
+            "Actor::backward: d_action is not [batch, 2]"
+        );
+        // tanh, then the mean: every step gets the same gradient, divided by T.
+        let mut dz = d_action.to_vec();
+        activation::tanh_backward(&c.action, &mut dz);
+        g.d_o3.resize(t * b * ACTION_DIM, 0.0);
+        for step in g.d_o3.chunks_exact_mut(b * ACTION_DIM) {
+            for (d, z) in step.iter_mut().zip(&dz) {
+                *d = z / t as f32;
+            }
+        }
+        g.d_s2.resize(c.s2.len(), 0.0);
+        g.d_i2.resize(c.i2.len(), 0.0);
+        g.d_s1.resize(c.s1.len(), 0.0);
+        g.d_i1.resize(c.i1.len(), 0.0);
+        self.fc3.backward(&c.s2, &g.d_o3, t * b, Some(&mut g.d_s2));
+        self.lif2.backward(&c.u2, &g.d_s2, t, &mut g.d_i2);
+        self.fc2.backward(&c.s1, &g.d_i2, t * b, Some(&mut g.d_s1));
+        self.lif1.backward(&c.u1, &g.d_s1, t, &mut g.d_i1); // summed over T: current repeated
+        self.fc1.backward(&c.x, &g.d_i1, b, None);
+    }
+
+    /// The action for one raw observation (no exploration noise).
+    pub fn act(&mut self, obs: &[f32]) -> [f32; ACTION_DIM] {
+        let mut c = std::mem::take(&mut self.single);
+        self.run(obs, 1, &mut c);
+        let a = [c.action[0], c.action[1]];
+        self.single = c;
+        a
+    }
+
+    /// The action for one raw observation together with the layer-2 currents and spikes.
+    pub fn act_with_taps(&mut self, obs: &[f32]) -> ActorTaps {
+        let action = self.act(obs);
+        ActorTaps {
+            action,
+            layer2_current: self.single.i2.clone(),
+            layer2_spikes: self.single.s2.clone(),
+        }
+    }
+
+    /// Mean firing rates (spikes per neuron per step) of layers 1 and 2 in the last
+    /// [`SpikingActor::forward`]. Log it: near 0 or 1 the surrogate gradient vanishes.
+    pub fn firing_rates(&self) -> (f32, f32) {
+        let mean = |s: &[f32]| {
+            if s.is_empty() {
+                0.0
+            } else {
+                s.iter().sum::<f32>() / s.len() as f32
+            }
+        };
+        (mean(&self.cache.s1), mean(&self.cache.s2))
+    }
+
+    /// Rescales `fc1`, then `fc2`, by one positive factor each so that on these observations
+    /// (`[batch, 24]`) each layer fires at about `target` (e.g. 0.3). Scaling keeps the signs, so
+    /// the constraint still holds. Returns the firing rates reached.
+    pub fn calibrate_firing(&mut self, obs: &[f32], batch: usize, target: f32) -> (f32, f32) {
+        for layer in 0..2 {
+            let original = self.layer(layer).weight.value.clone();
+            // Firing rises with the weights' scale (monotone for W ≥ 0, non-negative input):
+            // bisect the log of the factor.
+            let (mut lo, mut hi) = ((1.0f32 / 64.0).ln(), 64.0f32.ln());
+            for _ in 0..30 {
+                let mid = 0.5 * (lo + hi);
+                self.scale_layer(layer, &original, mid.exp());
+                self.forward(obs, batch);
+                let rate = if layer == 0 {
+                    self.firing_rates().0
+                } else {
+                    self.firing_rates().1
+                };
+                if rate < target {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+            self.scale_layer(layer, &original, (0.5 * (lo + hi)).exp());
+        }
+        self.forward(obs, batch);
+        self.firing_rates()
+    }
+
+    fn layer(&self, i: usize) -> &Dense {
+        if i == 0 { &self.fc1 } else { &self.fc2 }
+    }
+
+    fn scale_layer(&mut self, i: usize, original: &[f32], k: f32) {
+        let layer = if i == 0 { &mut self.fc1 } else { &mut self.fc2 };
+        for (w, o) in layer.weight.value.iter_mut().zip(original) {
+            *w = o * k;
+        }
+    }
+
+    /// Applies the hardware constraint (clamps `fc1` and `fc2` at 0) when it is on. Call after
+    /// every optimizer step.
+    pub fn project(&mut self) {
+        if self.config.constrained {
+            self.fc1.weight.project_nonnegative();
+            self.fc2.weight.project_nonnegative();
+        }
+    }
+
+    /// The trainable tensors: `fc1.weight`, `fc2.weight`, `fc3.weight`.
+    pub fn params(&self) -> impl Iterator<Item = &Param> {
+        [&self.fc1.weight, &self.fc2.weight, &self.fc3.weight].into_iter()
+    }
+
+    /// The trainable tensors, mutably.
+    pub fn params_mut(&mut self) -> impl Iterator<Item = &mut Param> {
+        [
+            &mut self.fc1.weight,
+            &mut self.fc2.weight,
+            &mut self.fc3.weight,
+        ]
+        .into_iter()
+    }
+
+    /// Sets every gradient to zero.
+    pub fn zero_grad(&mut self) {
+        self.params_mut().for_each(Param::zero_grad);
+    }
+}

@@ -1,0 +1,196 @@
+//! Actor model files: safetensors in PyTorch's `nn.Linear` layout, run info in the metadata.
+//!
+//! Tensors (f32): `fc1.weight [h1, in]`, `fc2.weight [h2, h1]`, `fc3.weight [2, h2]`.
+//! Metadata (all plain strings):
+//!
+//! | key | example | meaning |
+//! |---|---|---|
+//! | `format` | `photonav-spiking-actor/1` | this layout |
+//! | `T` | `1` | time steps per control step |
+//! | `beta` | `0.5` | membrane decay β |
+//! | `v_th` | `1` | threshold; spike when `v > v_th` |
+//! | `reset` | `subtract` | reset by subtraction (`v ← v − v_th·s`) |
+//! | `input_encoding` | `direct` | `direct` (in = 24) or `split-signed` (in = 26) |
+//! | `input_scale` | `0.1,…,0.31830987,1,1` | 24 factors applied to the raw observation |
+//! | `decode` | `tanh(mean_t(fc3(s2)))` | how the action is formed |
+//! | `surrogate` | `arctan` | training surrogate (`arctan` / `fast-sigmoid`) |
+//! | `surrogate_slope` | `2` | its slope α |
+//! | `constraint` | `nonnegative` | `nonnegative` (fc1, fc2 ≥ 0) or `none` |
+
+use crate::actor::{ACTION_DIM, ActorConfig, SpikingActor};
+use crate::encoding::{InputEncoding, OBS_DIM};
+use nn::tensorio::{self, Tensors};
+use nn::{Dense, Surrogate, TensorFile, TensorIoError};
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// The `format` metadata value of this layout.
+pub const FORMAT: &str = "photonav-spiking-actor/1";
+
+/// Metadata keys every model file must carry.
+pub const REQUIRED_KEYS: [&str; 10] = [
+    "format",
+    "T",
+    "beta",
+    "v_th",
+    "reset",
+    "input_encoding",
+    "input_scale",
+    "surrogate",
+    "surrogate_slope",
+    "constraint",
+];
+
+impl SpikingActor {
+    /// The metadata written into model files.
+    pub fn metadata(&self) -> BTreeMap<String, String> {
+        let c = &self.config;
+        let scale: Vec<String> = c.input_scale.iter().map(|v| v.to_string()).collect();
+        [
+            ("format", FORMAT.to_string()),
+            ("T", c.steps.to_string()),
+            ("beta", c.beta.to_string()),
+            ("v_th", c.v_th.to_string()),
+            ("reset", "subtract".to_string()),
+            ("input_encoding", c.encoding.name().to_string()),
+            ("input_scale", scale.join(",")),
+            ("decode", "tanh(mean_t(fc3(s2)))".to_string()),
+            ("surrogate", c.surrogate.name().to_string()),
+            ("surrogate_slope", c.surrogate.slope().to_string()),
+            (
+                "constraint",
+                if c.constrained { "nonnegative" } else { "none" }.to_string(),
+            ),
+        ]
+        .into_iter()
+        .map(|(k, v)| (k.to_string(), v))
+        .collect()
+    }
+
+    /// The weights as named tensors, in PyTorch's layout.
+    pub fn tensors(&self) -> Tensors {
+        [
+            ("fc1.weight", &self.fc1),
+            ("fc2.weight", &self.fc2),
+            ("fc3.weight", &self.fc3),
+        ]
+        .into_iter()
+        .map(|(name, l)| {
+            (
+                name.to_string(),
+                (l.weight.shape.clone(), l.weight.value.clone()),
+            )
+        })
+        .collect()
+    }
+
+    /// Saves the Actor to `path` (atomically: a crash never leaves half a file).
+    pub fn save(&self, path: &Path) -> Result<(), TensorIoError> {
+        tensorio::save(path, &self.tensors(), &self.metadata())
+    }
+
+    /// Loads an Actor saved by [`SpikingActor::save`] (or written by PyTorch in the same
+    /// layout). Every shape, metadata key and value is checked; errors name the file and the
+    /// tensor or key.
+    pub fn load(path: &Path) -> Result<Self, TensorIoError> {
+        Self::from_file(&TensorFile::load(path)?)
+    }
+
+    /// Builds an Actor from an already parsed file.
+    pub fn from_file(f: &TensorFile) -> Result<Self, TensorIoError> {
+        for key in REQUIRED_KEYS {
+            f.meta(key)?;
+        }
+        if f.meta("format")? != FORMAT {
+            return Err(f.bad_meta("format", &format!("expected {FORMAT}")));
+        }
+        if f.meta("reset")? != "subtract" {
+            return Err(f.bad_meta("reset", "only `subtract` is supported"));
+        }
+        let steps: usize = f.meta_parse("T")?;
+        if steps == 0 {
+            return Err(f.bad_meta("T", "must be at least 1"));
+        }
+        let finite = |key: &str| -> Result<f32, TensorIoError> {
+            let v: f32 = f.meta_parse(key)?;
+            if v.is_finite() {
+                Ok(v)
+            } else {
+                Err(f.bad_meta(key, "must be a finite number"))
+            }
+        };
+        let (beta, v_th, slope) = (finite("beta")?, finite("v_th")?, finite("surrogate_slope")?);
+        let encoding = InputEncoding::from_name(f.meta("input_encoding")?)
+            .ok_or_else(|| f.bad_meta("input_encoding", "allowed: direct, split-signed"))?;
+        let surrogate = Surrogate::from_name(f.meta("surrogate")?, slope)
+            .ok_or_else(|| f.bad_meta("surrogate", "allowed: arctan, fast-sigmoid"))?;
+        let constrained = match f.meta("constraint")? {
+            "nonnegative" => true,
+            "none" => false,
+            _ => return Err(f.bad_meta("constraint", "allowed: nonnegative, none")),
+        };
+        let input_scale = f
+            .meta("input_scale")?
+            .split(',')
+            .map(|v| v.trim().parse::<f32>())
+            .collect::<Result<Vec<f32>, _>>()
+            .map_err(|e| {
+                f.bad_meta(
+                    "input_scale",
+                    &format!("{e}; expected 24 comma-separated numbers"),
+                )
+            })?;
+        if input_scale.len() != OBS_DIM {
+            return Err(f.bad_meta(
+                "input_scale",
+                &format!("has {} values, expected 24", input_scale.len()),
+            ));
+        }
+        // Layer widths come from fc1/fc2; every other shape is then checked against them.
+        let in_dim = encoding.input_dim();
+        let fc1_shape = f.shape("fc1.weight")?;
+        let fc2_shape = f.shape("fc2.weight")?;
+        let (h1, h2) = (
+            fc1_shape.first().copied().unwrap_or(0),
+            fc2_shape.first().copied().unwrap_or(0),
+        );
+        let w1 = f.tensor("fc1.weight", &[h1, in_dim])?.to_vec();
+        let w2 = f.tensor("fc2.weight", &[h2, h1])?.to_vec();
+        let w3 = f.tensor("fc3.weight", &[ACTION_DIM, h2])?.to_vec();
+        if h1 == 0 || h2 == 0 {
+            return Err(TensorIoError::Shape {
+                path: f.path.clone(),
+                name: "fc1.weight".into(),
+                expected: vec![1, in_dim],
+                found: vec![h1, in_dim],
+            });
+        }
+        if constrained {
+            for (name, w) in [("fc1.weight", &w1), ("fc2.weight", &w2)] {
+                if w.iter().any(|&x| x < 0.0 || !x.is_finite()) {
+                    return Err(TensorIoError::BadMeta {
+                        path: f.path.clone(),
+                        key: "constraint".into(),
+                        value: "nonnegative".into(),
+                        reason: format!("tensor `{name}` has negative or non-finite entries"),
+                    });
+                }
+            }
+        }
+        let config = ActorConfig {
+            h1,
+            h2,
+            steps,
+            beta,
+            v_th,
+            surrogate,
+            constrained,
+            encoding,
+            input_scale,
+        };
+        let fc1 = Dense::from_weights(w1, h1, in_dim, None);
+        let fc2 = Dense::from_weights(w2, h2, h1, None);
+        let fc3 = Dense::from_weights(w3, ACTION_DIM, h2, None);
+        Ok(SpikingActor::from_layers(config, fc1, fc2, fc3))
+    }
+}

@@ -1,0 +1,275 @@
+//! The spiking Actor against hand-computed numbers, finite differences and its model file.
+
+use nn::tensorio;
+use nn::{Dense, Surrogate};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use snn::{ActorConfig, InputEncoding, OBS_DIM, SpikingActor};
+
+fn tiny_config(steps: usize) -> ActorConfig {
+    ActorConfig {
+        h1: 2,
+        h2: 2,
+        steps,
+        beta: 0.5,
+        v_th: 1.0,
+        input_scale: vec![1.0; OBS_DIM],
+        ..ActorConfig::default()
+    }
+}
+
+/// h1 = h2 = 2, T = 2, β = 0.5, V_th = 1, obs = e₀:
+/// I1 = [1.2, 0.6];  LIF1: t0 u = [1.2, 0.6] s = [1, 0] v = [0.2, 0.6];
+///                         t1 u = [1.3, 0.9] s = [1, 0]
+/// I2 = W2·s1 = [1.5, 0.8] both steps; LIF2: t0 u = [1.5, 0.8] s = [1, 0] v = [0.5, 0.8];
+///                                           t1 u = [1.75, 1.2] s = [1, 1]
+/// fc3: o0 = [0.5, 0.25], o1 = [0.5 − 1, 0.25 + 0.75] = [−0.5, 1]; mean [0, 0.625]
+/// action = [tanh 0, tanh 0.625].
+#[test]
+fn actor_matches_hand_computation() {
+    let mut w1 = vec![0.0; 2 * OBS_DIM];
+    w1[0] = 1.2;
+    w1[OBS_DIM] = 0.6;
+    let fc1 = Dense::from_weights(w1, 2, OBS_DIM, None);
+    let fc2 = Dense::from_weights(vec![1.5, 0.0, 0.8, 2.0], 2, 2, None);
+    let fc3 = Dense::from_weights(vec![0.5, -1.0, 0.25, 0.75], 2, 2, None);
+    let mut actor = SpikingActor::from_layers(tiny_config(2), fc1, fc2, fc3);
+    let mut obs = [0.0; OBS_DIM];
+    obs[0] = 1.0;
+    let taps = actor.act_with_taps(&obs);
+    assert!(taps.action[0].abs() < 1e-7, "{:?}", taps.action);
+    assert!(
+        (taps.action[1] - 0.625f32.tanh()).abs() < 1e-6,
+        "{:?}",
+        taps.action
+    );
+    assert_eq!(taps.layer2_current, vec![1.5, 0.8, 1.5, 0.8]);
+    assert_eq!(taps.layer2_spikes, vec![1.0, 0.0, 1.0, 1.0]);
+    // The batched path gives the same action for the same observation twice.
+    let batch: Vec<f32> = obs.iter().chain(obs.iter()).copied().collect();
+    let a = actor.forward(&batch, 2).to_vec();
+    assert!((a[1] - taps.action[1]).abs() < 1e-6 && (a[3] - taps.action[1]).abs() < 1e-6);
+    assert_eq!(actor.firing_rates(), (0.5, 0.75));
+}
+
+fn random_obs(rng: &mut impl Rng, batch: usize) -> Vec<f32> {
+    (0..batch)
+        .flat_map(|_| {
+            let mut o: Vec<f32> = (0..20).map(|_| rng.random_range(0.1..10.0)).collect();
+            o.extend([
+                rng.random_range(0.0..10.0),
+                rng.random_range(-3.1..3.1),
+                rng.random_range(0.0..1.0),
+                rng.random_range(-1.0..1.0),
+            ]);
+            o
+        })
+        .collect()
+}
+
+/// Actor backward (tanh, mean over T, fc3, LIF2, fc2, LIF1, fc1) against central differences,
+/// with the smooth surrogate as spike function and the reset differentiated, so the forward is
+/// smooth and backward is its exact gradient.
+#[test]
+fn actor_backward_matches_finite_differences() {
+    for (steps, encoding) in [
+        (1, InputEncoding::Direct),
+        (2, InputEncoding::SplitSigned),
+        (4, InputEncoding::Direct),
+    ] {
+        let mut rng = ChaCha8Rng::seed_from_u64(steps as u64);
+        let cfg = ActorConfig {
+            h1: 6,
+            h2: 5,
+            steps,
+            encoding,
+            surrogate: Surrogate::ArcTan { slope: 2.0 },
+            ..ActorConfig::default()
+        };
+        let mut actor = SpikingActor::new(cfg, &mut rng);
+        for lif in [&mut actor.lif1, &mut actor.lif2] {
+            lif.smooth_forward = true;
+            lif.detach_reset = false;
+        }
+        // Larger weights so the currents reach the threshold region.
+        actor.fc1.weight.value.iter_mut().for_each(|w| *w *= 4.0);
+        actor.fc2.weight.value.iter_mut().for_each(|w| *w *= 3.0);
+        let batch = 3;
+        let obs = random_obs(&mut rng, batch);
+        let c: Vec<f32> = (0..batch * 2)
+            .map(|_| rng.random_range(-1.0..1.0))
+            .collect();
+        let loss = |a: &mut SpikingActor| -> f64 {
+            a.forward(&obs, batch)
+                .iter()
+                .zip(&c)
+                .map(|(x, y)| (*x as f64) * (*y as f64))
+                .sum()
+        };
+        loss(&mut actor);
+        actor.zero_grad();
+        actor.backward(&c);
+        let analytic: Vec<Vec<f32>> = actor.params().map(|p| p.grad.clone()).collect();
+        let eps = 1e-3;
+        for (li, want) in analytic.iter().enumerate() {
+            let scale = want.iter().fold(0.0f32, |m, g| m.max(g.abs()));
+            assert!(
+                scale > 1e-4,
+                "T={steps} layer {li}: zero gradient proves nothing"
+            );
+            for (i, &g) in want.iter().enumerate() {
+                let mut probe = actor.clone();
+                let w = &mut probe.params_mut().nth(li).unwrap().value[i];
+                let w0 = *w;
+                *w = w0 + eps;
+                let up = loss(&mut probe);
+                *probe
+                    .params_mut()
+                    .nth(li)
+                    .unwrap()
+                    .value
+                    .get_mut(i)
+                    .unwrap() = w0 - eps;
+                let down = loss(&mut probe);
+                let num = ((up - down) / (2.0 * eps as f64)) as f32;
+                assert!(
+                    (num - g).abs() <= 1e-2 * scale + 1e-4,
+                    "T={steps} fc{} w[{i}]: backward {g}, numeric {num}",
+                    li + 1
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn constrained_actor_has_no_bias_and_nonnegative_hidden_weights() {
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    let actor = SpikingActor::new(ActorConfig::default(), &mut rng);
+    assert!(actor.fc1.bias.is_none() && actor.fc2.bias.is_none() && actor.fc3.bias.is_none());
+    assert!(
+        actor
+            .fc1
+            .weight
+            .value
+            .iter()
+            .chain(&actor.fc2.weight.value)
+            .all(|&w| w >= 0.0)
+    );
+    assert!(
+        actor.fc3.weight.value.iter().any(|&w| w < 0.0),
+        "readout stays signed"
+    );
+    let names: Vec<String> = actor.tensors().into_keys().collect();
+    assert_eq!(names, ["fc1.weight", "fc2.weight", "fc3.weight"]);
+    let free = SpikingActor::new(
+        ActorConfig {
+            constrained: false,
+            ..ActorConfig::default()
+        },
+        &mut rng,
+    );
+    assert!(
+        free.fc1.weight.value.iter().any(|&w| w < 0.0),
+        "ablation keeps signed weights"
+    );
+}
+
+#[test]
+fn calibration_reaches_the_target_firing_rate() {
+    let mut rng = ChaCha8Rng::seed_from_u64(4);
+    let mut actor = SpikingActor::new(ActorConfig::default(), &mut rng);
+    let obs = random_obs(&mut rng, 256);
+    actor.forward(&obs, 256);
+    let (r1, r2) = actor.calibrate_firing(&obs, 256, 0.3);
+    assert!(
+        (r1 - 0.3).abs() < 0.05 && (r2 - 0.3).abs() < 0.05,
+        "{r1} {r2}"
+    );
+    assert!(actor.fc1.weight.value.iter().all(|&w| w >= 0.0));
+}
+
+#[test]
+fn model_file_round_trips_with_metadata() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    for encoding in [InputEncoding::Direct, InputEncoding::SplitSigned] {
+        let cfg = ActorConfig {
+            steps: 3,
+            beta: 0.75,
+            encoding,
+            surrogate: Surrogate::FastSigmoid { slope: 5.0 },
+            ..ActorConfig::default()
+        };
+        let mut actor = SpikingActor::new(cfg.clone(), &mut rng);
+        let path = dir.path().join(format!("{}.safetensors", encoding.name()));
+        actor.save(&path).unwrap();
+        let mut back = SpikingActor::load(&path).unwrap();
+        assert_eq!(back.config, cfg);
+        assert_eq!(back.fc1.weight, actor.fc1.weight);
+        assert_eq!(back.fc1.weight.shape, vec![128, encoding.input_dim()]);
+        let obs = random_obs(&mut rng, 1);
+        assert_eq!(back.act(&obs), actor.act(&obs));
+        let f = nn::TensorFile::load(&path).unwrap();
+        assert_eq!(f.meta("input_encoding").unwrap(), encoding.name());
+        assert_eq!(f.meta("T").unwrap(), "3");
+        assert_eq!(f.meta("reset").unwrap(), "subtract");
+    }
+}
+
+#[test]
+fn bad_model_files_are_clear_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(6);
+    let actor = SpikingActor::new(ActorConfig::default(), &mut rng);
+    let write = |name: &str,
+                 tensors: &tensorio::Tensors,
+                 meta: &std::collections::BTreeMap<String, String>| {
+        let p = dir.path().join(name);
+        tensorio::save(&p, tensors, meta).unwrap();
+        p
+    };
+    let err = |p: &std::path::Path| SpikingActor::load(p).unwrap_err().to_string();
+
+    let mut t = actor.tensors();
+    t.get_mut("fc3.weight").unwrap().0 = vec![128, 2];
+    let e = err(&write("shape.safetensors", &t, &actor.metadata()));
+    assert!(
+        e.contains("shape.safetensors") && e.contains("fc3.weight") && e.contains("[2, 128]"),
+        "{e}"
+    );
+
+    let mut m = actor.metadata();
+    m.remove("beta");
+    let e = err(&write("meta.safetensors", &actor.tensors(), &m));
+    assert!(
+        e.contains("meta.safetensors") && e.contains("`beta`"),
+        "{e}"
+    );
+
+    let mut m = actor.metadata();
+    m.insert("input_encoding".into(), "split-signed".into()); // fc1 is [128, 24], not 26
+    let e = err(&write("enc.safetensors", &actor.tensors(), &m));
+    assert!(e.contains("fc1.weight") && e.contains("[128, 26]"), "{e}");
+
+    let mut m = actor.metadata();
+    m.insert("surrogate".into(), "sigmoid".into());
+    let e = err(&write("sur.safetensors", &actor.tensors(), &m));
+    assert!(e.contains("surrogate") && e.contains("arctan"), "{e}");
+
+    let mut t = actor.tensors();
+    t.get_mut("fc2.weight").unwrap().1[7] = -0.5;
+    let e = err(&write("neg.safetensors", &t, &actor.metadata()));
+    assert!(e.contains("fc2.weight") && e.contains("negative"), "{e}");
+
+    let p = dir.path().join("corrupt.safetensors");
+    std::fs::write(&p, b"\x10\x00\x00\x00\x00\x00\x00\x00{not json").unwrap();
+    let e = err(&p);
+    assert!(
+        e.contains("corrupt.safetensors") && e.contains("not a valid"),
+        "{e}"
+    );
+
+    let e = err(&dir.path().join("absent.safetensors"));
+    assert!(e.contains("absent.safetensors"), "{e}");
+}
