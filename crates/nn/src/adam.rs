@@ -1,6 +1,31 @@
 //! Adam, fused: one pass over each tensor updates both moments and the value.
 
 use crate::param::Param;
+use rayon::prelude::*;
+
+/// Tensors at least this long are updated on all threads (see `matmul::set_threads`).
+const PARALLEL_MIN_LEN: usize = 1 << 16;
+
+/// The per-step constants of the update.
+#[derive(Clone, Copy)]
+struct Hyper {
+    b1: f32,
+    b2: f32,
+    step_size: f32,
+    inv_sqrt_bc2: f32,
+    eps: f32,
+}
+
+impl Hyper {
+    /// The fused update of one contiguous piece of a tensor.
+    fn apply(&self, w: &mut [f32], g: &[f32], m: &mut [f32], v: &mut [f32]) {
+        for (((w, &g), m), v) in w.iter_mut().zip(g).zip(m.iter_mut()).zip(v.iter_mut()) {
+            *m = self.b1 * *m + (1.0 - self.b1) * g;
+            *v = self.b2 * *v + (1.0 - self.b2) * g * g;
+            *w -= self.step_size * *m / (v.sqrt() * self.inv_sqrt_bc2 + self.eps);
+        }
+    }
+}
 
 /// Adam (Kingma & Ba) with PyTorch's defaults and update formula:
 /// `m ← β₁m + (1−β₁)g`, `v ← β₂v + (1−β₂)g²`,
@@ -40,6 +65,25 @@ impl Adam {
         self.step
     }
 
+    /// The optimizer state: steps taken and the first and second moments per tensor
+    /// (for checkpoints).
+    pub fn state(&self) -> (u64, &[Vec<f32>], &[Vec<f32>]) {
+        (self.step, &self.m, &self.v)
+    }
+
+    /// Restores a state from [`Adam::state`]; `false` (and no change) if the tensor count or
+    /// any length differs from this optimizer's.
+    pub fn set_state(&mut self, step: u64, m: Vec<Vec<f32>>, v: Vec<Vec<f32>>) -> bool {
+        let fits = |x: &[Vec<f32>]| {
+            x.len() == self.m.len() && x.iter().zip(&self.m).all(|(a, b)| a.len() == b.len())
+        };
+        if !fits(&m) || !fits(&v) {
+            return false;
+        }
+        (self.step, self.m, self.v) = (step, m, v);
+        true
+    }
+
     /// One update of every tensor from its `grad` (the gradients are left as they are).
     ///
     /// # Panics
@@ -55,16 +99,26 @@ impl Adam {
             count += 1;
             let (m, v) = (&mut self.m[i], &mut self.v[i]);
             assert_eq!(m.len(), p.len(), "Adam: tensor {i} changed length");
-            for (((w, &g), m), v) in p
-                .value
-                .iter_mut()
-                .zip(&p.grad)
-                .zip(m.iter_mut())
-                .zip(v.iter_mut())
-            {
-                *m = b1 * *m + (1.0 - b1) * g;
-                *v = b2 * *v + (1.0 - b2) * g * g;
-                *w -= step_size * *m / (v.sqrt() * inv_sqrt_bc2 + self.eps);
+            let h = Hyper {
+                b1,
+                b2,
+                step_size,
+                inv_sqrt_bc2,
+                eps: self.eps,
+            };
+            // Large tensors are memory-bound: split them over the threads (element-wise, so
+            // the result does not depend on the split).
+            let threads = crate::matmul::threads();
+            if threads > 1 && p.len() >= PARALLEL_MIN_LEN {
+                let chunk = p.len().div_ceil(threads);
+                p.value
+                    .par_chunks_mut(chunk)
+                    .zip(p.grad.par_chunks(chunk))
+                    .zip(m.par_chunks_mut(chunk))
+                    .zip(v.par_chunks_mut(chunk))
+                    .for_each(|(((w, g), m), v)| h.apply(w, g, m, v));
+            } else {
+                h.apply(&mut p.value, &p.grad, m, v);
             }
         }
         assert_eq!(

@@ -1,0 +1,333 @@
+//! Every hyperparameter of a training run, in one struct that maps onto a TOML file.
+
+use serde::{Deserialize, Serialize};
+use snn::{ActorConfig, InputEncoding, Surrogate};
+
+/// A hyperparameter that is out of range, named with the allowed range.
+#[derive(Debug, thiserror::Error)]
+pub enum ConfigError {
+    /// The TOML did not parse (unknown keys included: the message names the key).
+    #[error("config: {0}")]
+    Toml(#[from] toml::de::Error),
+    /// A field is out of range.
+    #[error("config field `{field}` = {value}: {allowed}")]
+    Range {
+        /// Field name.
+        field: &'static str,
+        /// Its value.
+        value: String,
+        /// What is allowed.
+        allowed: &'static str,
+    },
+}
+
+/// All hyperparameters of a TD3 run (defaults: the paper's, else the public TD3 navigation
+/// setup). Written into every run folder as the resolved `config.toml`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TrainConfig {
+    /// Run seed; every component's RNG is derived from it.
+    pub seed: u64,
+    /// Environment steps in the whole run.
+    pub total_steps: u64,
+    /// Steps of uniformly random actions (and no updates) before learning starts.
+    pub learning_starts: u64,
+    /// Gradient updates per environment step once learning has started.
+    pub updates_per_step: u32,
+    /// Replay buffer capacity (transitions).
+    pub buffer_size: usize,
+    /// Mini-batch size.
+    pub batch_size: usize,
+    /// Discount γ.
+    pub gamma: f32,
+    /// Polyak factor τ for the target networks.
+    pub tau: f32,
+    /// Adam learning rate of the Actor.
+    pub actor_lr: f32,
+    /// Adam learning rate of the twin Critics.
+    pub critic_lr: f32,
+    /// Std of the target-policy smoothing noise.
+    pub policy_noise: f32,
+    /// Clip of the target-policy smoothing noise.
+    pub noise_clip: f32,
+    /// Critic updates per Actor (and target) update.
+    pub policy_delay: u32,
+    /// Exploration noise std at step 0.
+    pub expl_noise_start: f32,
+    /// Exploration noise std after the decay.
+    pub expl_noise_end: f32,
+    /// Steps over which the exploration std falls linearly from start to end.
+    pub expl_noise_decay_steps: u64,
+    /// Forced turn: obstacle distance in the front sectors that may trigger it (m).
+    pub forced_turn_distance: f32,
+    /// Forced turn: probability per step of starting one when triggered.
+    pub forced_turn_probability: f32,
+    /// Forced turn: shortest duration (steps).
+    pub forced_turn_min_steps: u32,
+    /// Forced turn: longest duration (steps, inclusive).
+    pub forced_turn_max_steps: u32,
+    /// Forced turn: how many middle LiDAR sectors count as "front" (of 20; 4 = ±18°).
+    pub forced_turn_front_sectors: usize,
+    /// Environment steps between evaluation epochs.
+    pub eval_every: u64,
+    /// Deterministic episodes per evaluation epoch.
+    pub eval_episodes: u32,
+    /// Fraction of final epochs summarised as mean ± std.
+    pub summary_fraction: f64,
+    /// Actor: neurons in spiking layer 1.
+    pub actor_h1: usize,
+    /// Actor: neurons in spiking layer 2 (the laser array).
+    pub actor_h2: usize,
+    /// Actor: time steps T per control step.
+    pub snn_steps: usize,
+    /// Actor: membrane decay β.
+    pub lif_beta: f32,
+    /// Actor: threshold V_th.
+    pub v_th: f32,
+    /// Actor: surrogate, `"arctan"` or `"fast-sigmoid"`.
+    pub surrogate: String,
+    /// Actor: surrogate slope α.
+    pub surrogate_slope: f32,
+    /// Actor: keep fc1 and fc2 weights ≥ 0 (false = the ablation).
+    pub constrained: bool,
+    /// Actor: `"direct"` (input 24) or `"split-signed"` (input 26).
+    pub input_encoding: String,
+    /// Fixed per-feature scale of the raw observation (24 values) for Actor and Critics;
+    /// empty = LiDAR and distance ÷ 10, heading ÷ π, v and ω × 1.
+    pub input_scale: Vec<f32>,
+    /// If > 0, rescale fc1/fc2 at the start so each layer fires at this rate on the
+    /// `learning_starts` random-policy observations (0 = keep PyTorch's initialisation).
+    pub init_firing_rate: f32,
+    /// Critic hidden widths `[after s, after [h, a]]`.
+    pub critic_hidden: [usize; 2],
+    /// Threads for the matrix products (1 or 2 on the dev machine).
+    pub threads: usize,
+}
+
+impl Default for TrainConfig {
+    fn default() -> Self {
+        TrainConfig {
+            seed: 0,
+            total_steps: 300_000,
+            learning_starts: 5_000,
+            updates_per_step: 1,
+            buffer_size: 1_000_000,
+            batch_size: 64,
+            gamma: 0.99,
+            tau: 0.005,
+            actor_lr: 1e-3,
+            critic_lr: 1e-3,
+            policy_noise: 0.2,
+            noise_clip: 0.5,
+            policy_delay: 2,
+            expl_noise_start: 1.0,
+            expl_noise_end: 0.1,
+            expl_noise_decay_steps: 500_000,
+            forced_turn_distance: 0.6,
+            forced_turn_probability: 0.15,
+            forced_turn_min_steps: 8,
+            forced_turn_max_steps: 14,
+            forced_turn_front_sectors: 4,
+            eval_every: 5_000,
+            eval_episodes: 10,
+            summary_fraction: 0.2,
+            actor_h1: 128,
+            actor_h2: 128,
+            snn_steps: 1,
+            lif_beta: 0.5,
+            v_th: 1.0,
+            surrogate: "arctan".into(),
+            surrogate_slope: 2.0,
+            constrained: true,
+            input_encoding: "direct".into(),
+            input_scale: Vec::new(),
+            init_firing_rate: 0.0,
+            critic_hidden: [800, 600],
+            threads: 1,
+        }
+    }
+}
+
+fn range(field: &'static str, value: impl ToString, allowed: &'static str) -> ConfigError {
+    ConfigError::Range {
+        field,
+        value: value.to_string(),
+        allowed,
+    }
+}
+
+impl TrainConfig {
+    /// Parses TOML (missing fields take their defaults; unknown ones are an error naming
+    /// the key) and validates it.
+    pub fn from_toml_str(s: &str) -> Result<Self, ConfigError> {
+        let cfg: TrainConfig = toml::from_str(s)?;
+        cfg.validate()?;
+        Ok(cfg)
+    }
+
+    /// The config as TOML (for the run folder).
+    pub fn to_toml_string(&self) -> String {
+        toml::to_string(self).expect("TrainConfig always serialises")
+    }
+
+    /// Checks every field's range.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let unit = |f, v: f32| {
+            if (0.0..=1.0).contains(&v) {
+                Ok(())
+            } else {
+                Err(range(f, v, "must be in [0, 1]"))
+            }
+        };
+        let pos = |f, v: f32| {
+            if v > 0.0 && v.is_finite() {
+                Ok(())
+            } else {
+                Err(range(f, v, "must be a positive number"))
+            }
+        };
+        unit("gamma", self.gamma)?;
+        unit("tau", self.tau)?;
+        unit("forced_turn_probability", self.forced_turn_probability)?;
+        unit("init_firing_rate", self.init_firing_rate)?;
+        pos("actor_lr", self.actor_lr)?;
+        pos("critic_lr", self.critic_lr)?;
+        pos("v_th", self.v_th)?;
+        pos("surrogate_slope", self.surrogate_slope)?;
+        pos("forced_turn_distance", self.forced_turn_distance)?;
+        for (f, v) in [
+            ("policy_noise", self.policy_noise),
+            ("noise_clip", self.noise_clip),
+            ("expl_noise_start", self.expl_noise_start),
+            ("expl_noise_end", self.expl_noise_end),
+        ] {
+            if !(v >= 0.0 && v.is_finite()) {
+                return Err(range(f, v, "must be ≥ 0"));
+            }
+        }
+        if !(0.0..=1.0).contains(&self.lif_beta) {
+            return Err(range("lif_beta", self.lif_beta, "must be in [0, 1]"));
+        }
+        if !(self.summary_fraction > 0.0 && self.summary_fraction <= 1.0) {
+            return Err(range(
+                "summary_fraction",
+                self.summary_fraction,
+                "must be in (0, 1]",
+            ));
+        }
+        for (f, v) in [
+            ("batch_size", self.batch_size),
+            ("buffer_size", self.buffer_size),
+            ("actor_h1", self.actor_h1),
+            ("actor_h2", self.actor_h2),
+            ("snn_steps", self.snn_steps),
+            ("threads", self.threads),
+        ] {
+            if v == 0 {
+                return Err(range(f, v, "must be at least 1"));
+            }
+        }
+        if self.policy_delay == 0 {
+            return Err(range("policy_delay", 0, "must be at least 1"));
+        }
+        if self.critic_hidden.contains(&0) {
+            return Err(range(
+                "critic_hidden",
+                format!("{:?}", self.critic_hidden),
+                "both widths must be at least 1",
+            ));
+        }
+        if self.forced_turn_min_steps == 0
+            || self.forced_turn_min_steps > self.forced_turn_max_steps
+        {
+            return Err(range(
+                "forced_turn_min_steps",
+                self.forced_turn_min_steps,
+                "must be in [1, forced_turn_max_steps]",
+            ));
+        }
+        if self.forced_turn_front_sectors == 0 || self.forced_turn_front_sectors > 20 {
+            return Err(range(
+                "forced_turn_front_sectors",
+                self.forced_turn_front_sectors,
+                "must be in [1, 20]",
+            ));
+        }
+        if !self.input_scale.is_empty() && self.input_scale.len() != snn::OBS_DIM {
+            return Err(range(
+                "input_scale",
+                format!("{} values", self.input_scale.len()),
+                "must be empty or have 24 values",
+            ));
+        }
+        self.actor_config().map(|_| ())
+    }
+
+    /// The input scale actually used (the default when `input_scale` is empty).
+    pub fn resolved_input_scale(&self) -> Vec<f32> {
+        if self.input_scale.is_empty() {
+            snn::encoding::default_input_scale()
+        } else {
+            self.input_scale.clone()
+        }
+    }
+
+    /// The Actor these hyperparameters describe.
+    pub fn actor_config(&self) -> Result<ActorConfig, ConfigError> {
+        let surrogate =
+            Surrogate::from_name(&self.surrogate, self.surrogate_slope).ok_or_else(|| {
+                range(
+                    "surrogate",
+                    &self.surrogate,
+                    "allowed: \"arctan\", \"fast-sigmoid\"",
+                )
+            })?;
+        let encoding = InputEncoding::from_name(&self.input_encoding).ok_or_else(|| {
+            range(
+                "input_encoding",
+                &self.input_encoding,
+                "allowed: \"direct\", \"split-signed\"",
+            )
+        })?;
+        Ok(ActorConfig {
+            h1: self.actor_h1,
+            h2: self.actor_h2,
+            steps: self.snn_steps,
+            beta: self.lif_beta,
+            v_th: self.v_th,
+            surrogate,
+            constrained: self.constrained,
+            encoding,
+            input_scale: self.resolved_input_scale(),
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_round_trip_and_partial_files_fill_in() {
+        let d = TrainConfig::default();
+        assert_eq!(TrainConfig::from_toml_str(&d.to_toml_string()).unwrap(), d);
+        let c = TrainConfig::from_toml_str("batch_size = 256\nconstrained = false\n").unwrap();
+        assert_eq!((c.batch_size, c.constrained, c.gamma), (256, false, 0.99));
+    }
+
+    #[test]
+    fn unknown_and_out_of_range_fields_are_named() {
+        let e = TrainConfig::from_toml_str("batch_sise = 3")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("batch_sise"), "{e}");
+        let e = TrainConfig::from_toml_str("gamma = 1.5")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("gamma") && e.contains("[0, 1]"), "{e}");
+        let e = TrainConfig::from_toml_str("surrogate = \"relu\"")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("surrogate") && e.contains("arctan"), "{e}");
+    }
+}

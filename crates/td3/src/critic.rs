@@ -1,0 +1,159 @@
+//! The Critic `Q(s, a)`: `h = ReLU(l1(s))`, `q = l3(ReLU(l2([h, a])))`, every layer with bias.
+
+use nn::{Dense, Param, activation};
+use rand::Rng;
+use snn::{ACTION_DIM, OBS_DIM};
+
+/// Activations of the last forward pass (and backward scratch), sized for one batch.
+#[derive(Clone, Debug, Default)]
+struct Cache {
+    batch: usize,
+    x: Vec<f32>,
+    z1: Vec<f32>,
+    x2: Vec<f32>,
+    h2: Vec<f32>,
+    q: Vec<f32>,
+    d_h2: Vec<f32>,
+    d_x2: Vec<f32>,
+    d_z1: Vec<f32>,
+    d_action: Vec<f32>,
+}
+
+/// One Critic network.
+#[derive(Clone, Debug)]
+pub struct Critic {
+    /// `Linear(24 → hidden1)` on the scaled observation.
+    pub l1: Dense,
+    /// `Linear(hidden1 + 2 → hidden2)` on `[h, a]`.
+    pub l2: Dense,
+    /// `Linear(hidden2 → 1)`.
+    pub l3: Dense,
+    /// Fixed per-feature factor on the raw observation (24 values, as the Actor's).
+    pub input_scale: Vec<f32>,
+    cache: Cache,
+}
+
+impl Critic {
+    /// A Critic with hidden widths `[hidden1, hidden2]` (800, 600 in the paper) and
+    /// PyTorch's default initialisation.
+    pub fn new(hidden: [usize; 2], input_scale: Vec<f32>, rng: &mut impl Rng) -> Self {
+        assert_eq!(
+            input_scale.len(),
+            OBS_DIM,
+            "input_scale must have 24 values"
+        );
+        Critic {
+            l1: Dense::new(OBS_DIM, hidden[0], true, rng),
+            l2: Dense::new(hidden[0] + ACTION_DIM, hidden[1], true, rng),
+            l3: Dense::new(hidden[1], 1, true, rng),
+            input_scale,
+            cache: Cache::default(),
+        }
+    }
+
+    fn resize(&mut self, batch: usize) {
+        let c = &mut self.cache;
+        if c.batch == batch && !c.x.is_empty() {
+            return;
+        }
+        let (h1, h2) = (self.l1.out_dim(), self.l2.out_dim());
+        c.batch = batch;
+        c.x.resize(batch * OBS_DIM, 0.0);
+        c.z1.resize(batch * h1, 0.0);
+        c.d_z1.resize(batch * h1, 0.0);
+        c.x2.resize(batch * (h1 + ACTION_DIM), 0.0);
+        c.d_x2.resize(batch * (h1 + ACTION_DIM), 0.0);
+        c.h2.resize(batch * h2, 0.0);
+        c.d_h2.resize(batch * h2, 0.0);
+        c.q.resize(batch, 0.0);
+        c.d_action.resize(batch * ACTION_DIM, 0.0);
+    }
+
+    /// `Q(s, a)` for `batch` raw observations `[batch, 24]` and actions `[batch, 2]`.
+    /// Keeps the activations for [`Critic::backward`] / [`Critic::backward_action`].
+    pub fn forward(&mut self, obs: &[f32], action: &[f32], batch: usize) -> &[f32] {
+        self.resize(batch);
+        let h1 = self.l1.out_dim();
+        let c = &mut self.cache;
+        for (x, o) in c.x.chunks_exact_mut(OBS_DIM).zip(obs.chunks_exact(OBS_DIM)) {
+            for ((x, o), s) in x.iter_mut().zip(o).zip(&self.input_scale) {
+                *x = o * s;
+            }
+        }
+        self.l1.forward(&c.x, batch, &mut c.z1);
+        // x2 = [ReLU(z1), a], row by row.
+        let w2 = h1 + ACTION_DIM;
+        for ((row, z), a) in
+            c.x2.chunks_exact_mut(w2)
+                .zip(c.z1.chunks_exact(h1))
+                .zip(action.chunks_exact(ACTION_DIM))
+        {
+            for (r, &z) in row[..h1].iter_mut().zip(z) {
+                *r = z.max(0.0);
+            }
+            row[h1..].copy_from_slice(a);
+        }
+        self.l2.forward(&c.x2, batch, &mut c.h2);
+        activation::relu(&mut c.h2);
+        self.l3.forward(&c.h2, batch, &mut c.q);
+        &c.q
+    }
+
+    /// Backward for `dq = dL/dQ` (`[batch]`) at the last forward: adds into every
+    /// weight and bias gradient.
+    pub fn backward(&mut self, dq: &[f32]) {
+        let c = &mut self.cache;
+        let b = c.batch;
+        let h1 = self.l1.out_dim();
+        self.l3.backward(&c.h2, dq, b, Some(&mut c.d_h2));
+        activation::relu_backward(&c.h2, &mut c.d_h2);
+        self.l2.backward(&c.x2, &c.d_h2, b, Some(&mut c.d_x2));
+        // Only the h part of [h, a] leads back to l1; ReLU'(z1) read from x2.
+        let w2 = h1 + ACTION_DIM;
+        for ((d, dx), x) in c
+            .d_z1
+            .chunks_exact_mut(h1)
+            .zip(c.d_x2.chunks_exact(w2))
+            .zip(c.x2.chunks_exact(w2))
+        {
+            for ((d, &g), &h) in d.iter_mut().zip(&dx[..h1]).zip(&x[..h1]) {
+                *d = if h > 0.0 { g } else { 0.0 };
+            }
+        }
+        self.l1.backward(&c.x, &c.d_z1, b, None);
+    }
+
+    /// `dL/da` (`[batch, 2]`) for `dq = dL/dQ` at the last forward, without touching any
+    /// parameter gradient: the path the Actor's loss takes through Q1.
+    pub fn backward_action(&mut self, dq: &[f32]) -> &[f32] {
+        let c = &mut self.cache;
+        let b = c.batch;
+        let h1 = self.l1.out_dim();
+        self.l3.input_grad(dq, b, &mut c.d_h2);
+        activation::relu_backward(&c.h2, &mut c.d_h2);
+        self.l2
+            .input_grad_cols(&c.d_h2, b, h1..h1 + ACTION_DIM, &mut c.d_action);
+        &c.d_action
+    }
+
+    /// The trainable tensors: l1, l2, l3 weight and bias.
+    pub fn params(&self) -> impl Iterator<Item = &Param> {
+        self.l1
+            .params()
+            .chain(self.l2.params())
+            .chain(self.l3.params())
+    }
+
+    /// The trainable tensors, mutably.
+    pub fn params_mut(&mut self) -> impl Iterator<Item = &mut Param> {
+        self.l1
+            .params_mut()
+            .chain(self.l2.params_mut())
+            .chain(self.l3.params_mut())
+    }
+
+    /// Sets every gradient to zero.
+    pub fn zero_grad(&mut self) {
+        self.params_mut().for_each(Param::zero_grad);
+    }
+}

@@ -1,0 +1,38 @@
+//! `td3`: the learning core of photonav — twin Critics, target networks, the TD3 update,
+//! a replay buffer, exploration helpers and run summaries. It knows nothing of the
+//! environment: the training loop (in the binary) feeds it transitions.
+//!
+//! ```
+//! use td3::{Explorer, ReplayBuffer, Td3, TrainConfig};
+//!
+//! let cfg = TrainConfig { batch_size: 8, critic_hidden: [16, 16], actor_h1: 8, actor_h2: 8, ..TrainConfig::default() };
+//! let mut agent = Td3::new(&cfg).unwrap();
+//! let mut explorer = Explorer::new(&cfg);
+//! let mut replay = ReplayBuffer::new(1000);
+//! let obs = [3.0f32; 24];
+//! for step in 0..20 {
+//!     let action = explorer.action(agent.act(&obs), &obs, step); // noise or forced turn
+//!     let (reward, next_obs, terminated) = (0.0, obs, false);     // from the environment
+//!     replay.push(&obs, &action, reward, &next_obs, terminated);  // truncation: terminated = false
+//! }
+//! let stats = agent.update(&replay);
+//! assert!(stats.critic_loss.is_finite());
+//! ```
+
+pub mod agent;
+pub mod bench;
+pub mod checkpoint;
+pub mod config;
+pub mod critic;
+pub mod explore;
+pub mod metrics;
+pub mod replay;
+pub mod rng;
+
+pub use agent::{Td3, Td3Params, UpdateStats, smoothed_actions, td_targets};
+pub use config::{ConfigError, TrainConfig};
+pub use critic::Critic;
+pub use explore::{Explorer, ForcedTurn, NoiseSchedule, gaussian_noise};
+pub use metrics::tail_mean_std;
+pub use replay::{Batch, ReplayBuffer};
+pub use rng::component_rng;

@@ -1,0 +1,188 @@
+//! A preallocated ring buffer of transitions with seeded uniform sampling.
+
+use rand::Rng;
+use snn::{ACTION_DIM, OBS_DIM};
+
+/// A sampled mini-batch, row-major.
+#[derive(Clone, Debug, Default)]
+pub struct Batch {
+    /// Rows in the batch.
+    pub size: usize,
+    /// `[size, 24]` observations.
+    pub obs: Vec<f32>,
+    /// `[size, 2]` actions taken.
+    pub action: Vec<f32>,
+    /// `[size]` rewards.
+    pub reward: Vec<f32>,
+    /// `[size, 24]` next observations.
+    pub next_obs: Vec<f32>,
+    /// `[size]` 1.0 where the episode *terminated* (goal, collision), else 0.0. A time-limit
+    /// truncation is stored as 0.0 so the target still bootstraps from `next_obs`.
+    pub terminated: Vec<f32>,
+}
+
+/// Replay buffer of fixed capacity; once full, the oldest transition is overwritten.
+#[derive(Clone, Debug)]
+pub struct ReplayBuffer {
+    capacity: usize,
+    len: usize,
+    next: usize,
+    obs: Vec<f32>,
+    action: Vec<f32>,
+    reward: Vec<f32>,
+    next_obs: Vec<f32>,
+    terminated: Vec<f32>,
+}
+
+impl ReplayBuffer {
+    /// An empty buffer holding at most `capacity` transitions (memory allocated up front;
+    /// the OS maps the pages as they are first written).
+    pub fn new(capacity: usize) -> Self {
+        assert!(capacity > 0, "replay capacity must be positive");
+        ReplayBuffer {
+            capacity,
+            len: 0,
+            next: 0,
+            obs: vec![0.0; capacity * OBS_DIM],
+            action: vec![0.0; capacity * ACTION_DIM],
+            reward: vec![0.0; capacity],
+            next_obs: vec![0.0; capacity * OBS_DIM],
+            terminated: vec![0.0; capacity],
+        }
+    }
+
+    /// Stores one transition. Pass `terminated = true` only for a real end (goal, collision),
+    /// never for a time-limit truncation.
+    pub fn push(
+        &mut self,
+        obs: &[f32],
+        action: &[f32],
+        reward: f32,
+        next_obs: &[f32],
+        terminated: bool,
+    ) {
+        assert_eq!(obs.len(), OBS_DIM, "push: obs must have 24 values");
+        assert_eq!(
+            next_obs.len(),
+            OBS_DIM,
+            "push: next_obs must have 24 values"
+        );
+        assert_eq!(action.len(), ACTION_DIM, "push: action must have 2 values");
+        let i = self.next;
+        self.obs[i * OBS_DIM..(i + 1) * OBS_DIM].copy_from_slice(obs);
+        self.next_obs[i * OBS_DIM..(i + 1) * OBS_DIM].copy_from_slice(next_obs);
+        self.action[i * ACTION_DIM..(i + 1) * ACTION_DIM].copy_from_slice(action);
+        self.reward[i] = reward;
+        self.terminated[i] = if terminated { 1.0 } else { 0.0 };
+        self.next = (i + 1) % self.capacity;
+        self.len = (self.len + 1).min(self.capacity);
+    }
+
+    /// Transitions stored.
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// True when nothing is stored.
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// Maximum transitions held.
+    pub fn capacity(&self) -> usize {
+        self.capacity
+    }
+
+    /// Fills `batch` with `size` transitions drawn uniformly (with replacement) using `rng`.
+    ///
+    /// # Panics
+    /// If the buffer is empty.
+    pub fn sample_into(&self, size: usize, rng: &mut impl Rng, batch: &mut Batch) {
+        assert!(self.len > 0, "sample from an empty replay buffer");
+        batch.size = size;
+        batch.obs.resize(size * OBS_DIM, 0.0);
+        batch.next_obs.resize(size * OBS_DIM, 0.0);
+        batch.action.resize(size * ACTION_DIM, 0.0);
+        batch.reward.resize(size, 0.0);
+        batch.terminated.resize(size, 0.0);
+        for r in 0..size {
+            let i = rng.random_range(0..self.len);
+            batch.obs[r * OBS_DIM..(r + 1) * OBS_DIM]
+                .copy_from_slice(&self.obs[i * OBS_DIM..(i + 1) * OBS_DIM]);
+            batch.next_obs[r * OBS_DIM..(r + 1) * OBS_DIM]
+                .copy_from_slice(&self.next_obs[i * OBS_DIM..(i + 1) * OBS_DIM]);
+            batch.action[r * ACTION_DIM..(r + 1) * ACTION_DIM]
+                .copy_from_slice(&self.action[i * ACTION_DIM..(i + 1) * ACTION_DIM]);
+            batch.reward[r] = self.reward[i];
+            batch.terminated[r] = self.terminated[i];
+        }
+    }
+
+    /// The reward stored at slot `i` (oldest-first order is not kept; for tests and tools).
+    pub fn reward_at(&self, i: usize) -> f32 {
+        self.reward[i]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    fn obs(v: f32) -> [f32; OBS_DIM] {
+        [v; OBS_DIM]
+    }
+
+    #[test]
+    fn wraps_around_overwriting_the_oldest() {
+        let mut rb = ReplayBuffer::new(3);
+        for k in 0..5 {
+            rb.push(
+                &obs(k as f32),
+                &[0.0, 0.0],
+                k as f32,
+                &obs(k as f32 + 0.5),
+                k == 4,
+            );
+        }
+        assert_eq!(rb.len(), 3);
+        // Slots: 0 ← 3, 1 ← 4, 2 ← 2.
+        assert_eq!(
+            [rb.reward_at(0), rb.reward_at(1), rb.reward_at(2)],
+            [3.0, 4.0, 2.0]
+        );
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0);
+        let mut b = Batch::default();
+        rb.sample_into(200, &mut rng, &mut b);
+        let mut seen = [false; 5];
+        for r in 0..200 {
+            let k = b.reward[r] as usize;
+            seen[k] = true;
+            // Every field of a row comes from the same transition.
+            assert_eq!(b.obs[r * OBS_DIM], k as f32);
+            assert_eq!(b.next_obs[r * OBS_DIM + 23], k as f32 + 0.5);
+            assert_eq!(b.terminated[r], if k == 4 { 1.0 } else { 0.0 });
+        }
+        assert_eq!(
+            seen,
+            [false, false, true, true, true],
+            "overwritten transitions must be gone"
+        );
+    }
+
+    #[test]
+    fn same_seed_same_batch() {
+        let mut rb = ReplayBuffer::new(100);
+        for k in 0..100 {
+            rb.push(&obs(k as f32), &[0.1, -0.1], k as f32, &obs(0.0), false);
+        }
+        let draw = |seed| {
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+            let mut b = Batch::default();
+            rb.sample_into(32, &mut rng, &mut b);
+            b.reward
+        };
+        assert_eq!(draw(1), draw(1));
+        assert_ne!(draw(1), draw(2));
+    }
+}
