@@ -25,6 +25,8 @@ enum Command {
     Render(cmd::render::RenderArgs),
     /// Measure this machine's speed on the standard workloads.
     Bench(cmd::bench::BenchArgs),
+    /// Run the Actor on recorded observations: action and layer-2 currents/spikes per row.
+    Act(cmd::act::ActArgs),
 }
 
 fn main() {
@@ -33,6 +35,7 @@ fn main() {
         Some(Command::Sim(a)) => cmd::sim::run(&a),
         Some(Command::Render(a)) => cmd::render::run(&a),
         Some(Command::Bench(a)) => cmd::bench::run(&a),
+        Some(Command::Act(a)) => cmd::act::run(&a),
         None => cmd::demo::run(),
     };
     if let Err(e) = result {

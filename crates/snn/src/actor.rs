@@ -133,6 +133,12 @@ impl SpikingActor {
         Self::from_layers(config, fc1, fc2, fc3)
     }
 
+    /// [`SpikingActor::new`] with a ChaCha8 generator seeded by `seed`.
+    pub fn with_seed(config: ActorConfig, seed: u64) -> Self {
+        use rand::SeedableRng;
+        Self::new(config, &mut rand_chacha::ChaCha8Rng::seed_from_u64(seed))
+    }
+
     /// An Actor with the given layers (shapes must agree with `config`).
     ///
     /// # Panics
