@@ -29,6 +29,8 @@ enum Command {
     Laser(cmd::laser::LaserArgs),
     /// Energy and latency of the laser layer (the paper's estimate).
     Energy(cmd::energy::EnergyArgs),
+    /// Run the Actor on recorded observations: action and layer-2 currents/spikes per row.
+    Act(cmd::act::ActArgs),
 }
 
 fn main() {
@@ -39,6 +41,7 @@ fn main() {
         Some(Command::Bench(a)) => cmd::bench::run(&a),
         Some(Command::Laser(a)) => cmd::laser::run(&a),
         Some(Command::Energy(a)) => cmd::energy::run(&a),
+        Some(Command::Act(a)) => cmd::act::run(&a),
         None => cmd::demo::run(),
     };
     if let Err(e) = result {
