@@ -6,6 +6,7 @@
 mod cmd;
 mod figures;
 mod fsutil;
+mod metrics_csv;
 
 use clap::{Parser, Subcommand};
 
@@ -29,6 +30,10 @@ enum Command {
     Laser(cmd::laser::LaserArgs),
     /// Energy and latency of the laser layer (the paper's estimate).
     Energy(cmd::energy::EnergyArgs),
+    /// Train the spiking TD3 agent into runs/NAME/.
+    Train(cmd::train::TrainArgs),
+    /// Evaluate a trained Actor on random episodes of a scenario.
+    Eval(cmd::eval::EvalArgs),
     /// Run the Actor on recorded observations: action and layer-2 currents/spikes per row.
     Act(cmd::act::ActArgs),
 }
@@ -42,6 +47,8 @@ fn main() {
         Some(Command::Laser(a)) => cmd::laser::run(&a),
         Some(Command::Energy(a)) => cmd::energy::run(&a),
         Some(Command::Act(a)) => cmd::act::run(&a),
+        Some(Command::Train(a)) => cmd::train::run(&a),
+        Some(Command::Eval(a)) => cmd::eval::run(&a),
         None => cmd::demo::run(),
     };
     if let Err(e) = result {

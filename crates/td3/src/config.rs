@@ -102,6 +102,20 @@ pub struct TrainConfig {
     pub critic_hidden: [usize; 2],
     /// Threads for the matrix products (1 or 2 on the dev machine).
     pub threads: usize,
+    /// Scenario file the agent trains (and evaluates) in.
+    pub scenario: String,
+    /// Curriculum: goal radius of the first episodes (m); 0 turns the curriculum off
+    /// (goals anywhere from the start).
+    pub curriculum_start: f64,
+    /// Curriculum: radius added on promotion (m).
+    pub curriculum_step: f64,
+    /// Curriculum: training episodes looked back on for promotion.
+    pub curriculum_window: usize,
+    /// Curriculum: successes in that window that promote (the window then restarts).
+    pub curriculum_successes: usize,
+    /// Reward shaping: this times the metres gained towards the goal is added to each
+    /// step's reward (0 = the paper's reward only).
+    pub progress_reward: f32,
 }
 
 impl Default for TrainConfig {
@@ -144,6 +158,12 @@ impl Default for TrainConfig {
             init_firing_rate: 0.0,
             critic_hidden: [800, 600],
             threads: 1,
+            scenario: "scenarios/arena.toml".into(),
+            curriculum_start: 1.5,
+            curriculum_step: 0.5,
+            curriculum_window: 20,
+            curriculum_successes: 12,
+            progress_reward: 0.0,
         }
     }
 }
@@ -226,6 +246,22 @@ impl TrainConfig {
             if v == 0 {
                 return Err(range(f, v, "must be at least 1"));
             }
+        }
+        if !(self.curriculum_start.is_finite() && self.curriculum_start >= 0.0) {
+            return Err(range("curriculum_start", self.curriculum_start, "must be ≥ 0 m (0 = off)"));
+        }
+        if !(self.curriculum_step.is_finite() && self.curriculum_step >= 0.0) {
+            return Err(range("curriculum_step", self.curriculum_step, "must be ≥ 0 m"));
+        }
+        if self.curriculum_window == 0 || self.curriculum_successes > self.curriculum_window {
+            return Err(range(
+                "curriculum_successes",
+                self.curriculum_successes,
+                "must be in [0, curriculum_window] with curriculum_window ≥ 1",
+            ));
+        }
+        if !self.progress_reward.is_finite() {
+            return Err(range("progress_reward", self.progress_reward, "must be finite"));
         }
         if self.policy_delay == 0 {
             return Err(range("policy_delay", 0, "must be at least 1"));

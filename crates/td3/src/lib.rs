@@ -1,6 +1,6 @@
 //! `td3`: the learning core of photonav — twin Critics, target networks, the TD3 update,
-//! a replay buffer, exploration helpers and run summaries. It knows nothing of the
-//! environment: the training loop (in the binary) feeds it transitions.
+//! a replay buffer, exploration helpers and run summaries. The update itself knows
+//! nothing of the environment; [`train::Trainer`] runs it against a `navsim::Env`.
 //!
 //! ```
 //! use td3::{Explorer, ReplayBuffer, Td3, TrainConfig};
@@ -24,10 +24,13 @@ pub mod bench;
 pub mod checkpoint;
 pub mod config;
 pub mod critic;
+pub mod curriculum;
+pub mod evaluate;
 pub mod explore;
 pub mod metrics;
 pub mod replay;
 pub mod rng;
+pub mod train;
 
 pub use agent::{Td3, Td3Params, UpdateStats, smoothed_actions, td_targets};
 pub use config::{ConfigError, TrainConfig};
@@ -36,3 +39,6 @@ pub use explore::{Explorer, ForcedTurn, NoiseSchedule, gaussian_noise};
 pub use metrics::tail_mean_std;
 pub use replay::{Batch, ReplayBuffer};
 pub use rng::component_rng;
+pub use curriculum::Curriculum;
+pub use evaluate::{EvalSummary, EpisodeResult, evaluate, run_episode, summarise};
+pub use train::{EpochMetrics, METRICS_COLUMNS, TrainError, Trainer};

@@ -4,6 +4,8 @@ pub mod act;
 pub mod bench;
 pub mod demo;
 pub mod energy;
+pub mod eval;
 pub mod laser;
 pub mod render;
 pub mod sim;
+pub mod train;

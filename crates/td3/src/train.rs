@@ -1,0 +1,308 @@
+//! The training loop: act → step → store → update, with evaluation epochs.
+//!
+//! [`Trainer::step`] is one iteration of CleanRL's `td3_continuous_action.py` loop; the
+//! binary calls it until [`Trainer::finished`], writing each [`EpochMetrics`] it returns.
+
+use crate::curriculum::Curriculum;
+use crate::evaluate::{EvalSummary, evaluate};
+use crate::{ConfigError, Explorer, ReplayBuffer, Td3, TrainConfig, UpdateStats};
+use navsim::{Env, NavError, Scenario};
+use serde::{Deserialize, Serialize};
+
+/// One row of `metrics.csv`: an evaluation epoch.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct EpochMetrics {
+    /// Epoch number, from 1.
+    pub epoch: u64,
+    /// Environment steps so far.
+    pub env_steps: u64,
+    /// Mean evaluation episode return.
+    pub avg_reward: f64,
+    /// Evaluation success rate.
+    pub success_rate: f64,
+    /// Evaluation collision rate.
+    pub collision_rate: f64,
+    /// Evaluation timeout rate.
+    pub timeout_rate: f64,
+    /// Mean critic loss over the epoch's updates.
+    pub critic_loss: f64,
+    /// Mean actor loss over the epoch's actor updates.
+    pub actor_loss: f64,
+    /// Mean Q of the sampled batches.
+    pub mean_q: f64,
+    /// Wall-clock seconds since the run started.
+    pub wall_s: f64,
+    /// Training goal radius of the curriculum at the epoch's end (m; 0 = anywhere).
+    pub goal_radius: f64,
+    /// Training episodes that reached the goal during the epoch (fraction).
+    pub train_success_rate: f64,
+    /// Mean firing rate of spiking layer 1 in the epoch's actor updates.
+    pub firing_l1: f64,
+    /// Mean firing rate of spiking layer 2.
+    pub firing_l2: f64,
+}
+
+/// Column names of `metrics.csv`, in order.
+pub const METRICS_COLUMNS: [&str; 14] = [
+    "epoch",
+    "env_steps",
+    "avg_reward",
+    "success_rate",
+    "collision_rate",
+    "timeout_rate",
+    "critic_loss",
+    "actor_loss",
+    "mean_q",
+    "wall_s",
+    "goal_radius",
+    "train_success_rate",
+    "firing_l1",
+    "firing_l2",
+];
+
+impl EpochMetrics {
+    /// The row's values in [`METRICS_COLUMNS`] order.
+    pub fn values(&self) -> [f64; 14] {
+        [
+            self.epoch as f64,
+            self.env_steps as f64,
+            self.avg_reward,
+            self.success_rate,
+            self.collision_rate,
+            self.timeout_rate,
+            self.critic_loss,
+            self.actor_loss,
+            self.mean_q,
+            self.wall_s,
+            self.goal_radius,
+            self.train_success_rate,
+            self.firing_l1,
+            self.firing_l2,
+        ]
+    }
+}
+
+/// Errors of the training loop.
+#[derive(Debug, thiserror::Error)]
+pub enum TrainError {
+    /// The config is invalid.
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    /// The scenario could not be loaded or an episode could not be placed.
+    #[error(transparent)]
+    Env(#[from] NavError),
+}
+
+/// Running means of the update statistics within an epoch.
+#[derive(Clone, Debug, Default)]
+struct EpochAccumulator {
+    critic_loss: f64,
+    q: f64,
+    updates: u64,
+    actor_loss: f64,
+    firing: (f64, f64),
+    actor_updates: u64,
+    episodes: u64,
+    successes: u64,
+}
+
+impl EpochAccumulator {
+    fn add(&mut self, s: &UpdateStats) {
+        self.critic_loss += f64::from(s.critic_loss);
+        self.q += f64::from(s.q_mean);
+        self.updates += 1;
+        if let Some(a) = s.actor_loss {
+            self.actor_loss += f64::from(a);
+            self.actor_updates += 1;
+        }
+        if let Some((l1, l2)) = s.firing_rates {
+            self.firing.0 += f64::from(l1);
+            self.firing.1 += f64::from(l2);
+        }
+    }
+    fn mean(sum: f64, n: u64) -> f64 {
+        if n == 0 { 0.0 } else { sum / n as f64 }
+    }
+}
+
+/// A whole training run in progress.
+pub struct Trainer {
+    /// The hyperparameters.
+    pub cfg: TrainConfig,
+    /// The learner (Actor, Critics, targets, optimizers).
+    pub agent: Td3,
+    explorer: Explorer,
+    replay: ReplayBuffer,
+    env: Env,
+    eval_scenario: Scenario,
+    curriculum: Curriculum,
+    obs: Vec<f32>,
+    next_obs: Vec<f32>,
+    step: u64,
+    epoch: u64,
+    acc: EpochAccumulator,
+    wall_offset: f64,
+    started: std::time::Instant,
+}
+
+/// Seed offset of the training environment and of the evaluation episodes.
+const ENV_SEED: u64 = 0x5eed_0e17;
+const EVAL_SEED: u64 = 0xe7a1_0000;
+
+impl Trainer {
+    /// A fresh run of `cfg` on `scenario`.
+    pub fn new(cfg: TrainConfig, scenario: Scenario) -> Result<Self, TrainError> {
+        cfg.validate()?;
+        let agent = Td3::new(&cfg)?;
+        let explorer = Explorer::new(&cfg);
+        let replay = ReplayBuffer::new(cfg.buffer_size);
+        let mut env = Env::new(scenario.clone(), cfg.seed ^ ENV_SEED);
+        let curriculum = Curriculum::new(
+            cfg.curriculum_start,
+            cfg.curriculum_step,
+            cfg.curriculum_window,
+            cfg.curriculum_successes,
+        );
+        env.set_goal_radius(curriculum.radius());
+        let obs: Vec<f32> = env.reset()?.iter().map(|v| *v as f32).collect();
+        let next_obs = obs.clone();
+        Ok(Trainer {
+            cfg,
+            agent,
+            explorer,
+            replay,
+            env,
+            eval_scenario: scenario,
+            curriculum,
+            obs,
+            next_obs,
+            step: 0,
+            epoch: 0,
+            acc: EpochAccumulator::default(),
+            wall_offset: 0.0,
+            started: std::time::Instant::now(),
+        })
+    }
+
+    /// Environment steps taken.
+    pub fn env_steps(&self) -> u64 {
+        self.step
+    }
+
+    /// Epochs finished.
+    pub fn epoch(&self) -> u64 {
+        self.epoch
+    }
+
+    /// Whether the run has taken all its steps.
+    pub fn finished(&self) -> bool {
+        self.step >= self.cfg.total_steps
+    }
+
+    /// The curriculum's current training goal radius.
+    pub fn goal_radius(&self) -> Option<f64> {
+        self.curriculum.radius()
+    }
+
+    /// Seconds of wall time in this run (including earlier sessions when resumed).
+    pub fn wall_s(&self) -> f64 {
+        self.wall_offset + self.started.elapsed().as_secs_f64()
+    }
+
+    /// Puts a resumed run's counters back: steps, epochs, curriculum radius, wall time.
+    /// The replay buffer starts empty and refills for `learning_starts` steps before
+    /// updates resume.
+    pub fn restore_progress(&mut self, env_steps: u64, epoch: u64, goal_radius: Option<f64>, wall_s: f64) {
+        self.step = env_steps;
+        self.epoch = epoch;
+        self.curriculum.set_radius(goal_radius);
+        self.env.set_goal_radius(goal_radius);
+        self.wall_offset = wall_s;
+        self.started = std::time::Instant::now();
+    }
+
+    /// One environment step (and the updates that follow it); returns the epoch's metrics
+    /// when this step ends an evaluation epoch.
+    pub fn step(&mut self) -> Result<Option<EpochMetrics>, TrainError> {
+        let cfg = &self.cfg;
+        // 1. Act: random warm-up, then the policy with exploration (noise or forced turn).
+        let warming_up = self.replay.len() < cfg.learning_starts as usize;
+        let action = if warming_up {
+            self.explorer.random_action()
+        } else {
+            let a = self.agent.act(&self.obs);
+            self.explorer.action(a, &self.obs, self.step)
+        };
+
+        // 2. Step the environment.
+        let goal_before = self.obs[self.env.obs_dim() - 4];
+        let out = self.env.step([f64::from(action[0]), f64::from(action[1])]);
+        for (o, v) in self.next_obs.iter_mut().zip(self.env.obs()) {
+            *o = *v as f32;
+        }
+        let progress = goal_before - self.next_obs[self.env.obs_dim() - 4];
+        let reward = out.reward as f32 + cfg.progress_reward * progress;
+
+        // 3. Store. Easy to overlook: only a terminal state cuts the bootstrap; a
+        //    truncation at max_steps is stored as non-terminal.
+        self.replay.push(&self.obs, &action, reward, &self.next_obs, out.terminated);
+        std::mem::swap(&mut self.obs, &mut self.next_obs);
+        if out.done() {
+            self.acc.episodes += 1;
+            self.acc.successes += u64::from(out.reached);
+            if let Some(r) = self.curriculum.record(out.reached) {
+                self.env.set_goal_radius(Some(r));
+            }
+            self.explorer.end_episode();
+            let obs = self.env.reset()?;
+            for (o, v) in self.obs.iter_mut().zip(obs) {
+                *o = *v as f32;
+            }
+        }
+        self.step += 1;
+
+        // 4. Learn: the TD3 update (critics every call, actor + targets every
+        //    `policy_delay`-th) once the buffer holds enough transitions.
+        if !warming_up && self.replay.len() >= self.cfg.batch_size {
+            for _ in 0..self.cfg.updates_per_step {
+                let stats = self.agent.update(&self.replay);
+                self.acc.add(&stats);
+            }
+        }
+
+        // 5. Evaluate every `eval_every` steps on fixed episodes with goals anywhere.
+        if self.step % self.cfg.eval_every == 0 || self.finished() {
+            return Ok(Some(self.end_epoch()?));
+        }
+        Ok(None)
+    }
+
+    /// Evaluation on the full task: the same `eval_episodes` episodes every epoch.
+    pub fn evaluate(&mut self) -> Result<EvalSummary, TrainError> {
+        let mut env = Env::new(self.eval_scenario.clone(), self.cfg.seed ^ EVAL_SEED);
+        Ok(evaluate(&mut self.agent.actor, &mut env, self.cfg.eval_episodes as usize)?)
+    }
+
+    fn end_epoch(&mut self) -> Result<EpochMetrics, TrainError> {
+        let eval = self.evaluate()?;
+        self.epoch += 1;
+        let a = std::mem::take(&mut self.acc);
+        let m = EpochMetrics {
+            epoch: self.epoch,
+            env_steps: self.step,
+            avg_reward: eval.avg_reward,
+            success_rate: eval.success_rate,
+            collision_rate: eval.collision_rate,
+            timeout_rate: eval.timeout_rate,
+            critic_loss: EpochAccumulator::mean(a.critic_loss, a.updates),
+            actor_loss: EpochAccumulator::mean(a.actor_loss, a.actor_updates),
+            mean_q: EpochAccumulator::mean(a.q, a.updates),
+            wall_s: self.wall_s(),
+            goal_radius: self.curriculum.radius().unwrap_or(0.0),
+            train_success_rate: EpochAccumulator::mean(a.successes as f64, a.episodes),
+            firing_l1: EpochAccumulator::mean(a.firing.0, a.actor_updates),
+            firing_l2: EpochAccumulator::mean(a.firing.1, a.actor_updates),
+        };
+        Ok(m)
+    }
+}
