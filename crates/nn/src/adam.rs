@@ -20,8 +20,11 @@ impl Hyper {
     /// The fused update of one contiguous piece of a tensor.
     fn apply(&self, w: &mut [f32], g: &[f32], m: &mut [f32], v: &mut [f32]) {
         for (((w, &g), m), v) in w.iter_mut().zip(g).zip(m.iter_mut()).zip(v.iter_mut()) {
-            *m = self.b1 * *m + (1.0 - self.b1) * g;
-            *v = self.b2 * *v + (1.0 - self.b2) * g * g;
+            // A weight whose gradient stays 0 (a dead unit) has m shrink by β₁ each step into
+            // subnormal floats after ~800 steps, and subnormal arithmetic is ~100× slower on
+            // x86: flush such moments to 0 (a change below 1e-38, far under f32 resolution).
+            *m = flush_subnormal(self.b1 * *m + (1.0 - self.b1) * g);
+            *v = flush_subnormal(self.b2 * *v + (1.0 - self.b2) * g * g);
             *w -= self.step_size * *m / (v.sqrt() * self.inv_sqrt_bc2 + self.eps);
         }
     }
@@ -128,4 +131,10 @@ impl Adam {
             self.m.len()
         );
     }
+}
+
+/// `x`, or 0 when `x` is subnormal (|x| < `f32::MIN_POSITIVE`).
+#[inline]
+fn flush_subnormal(x: f32) -> f32 {
+    if x.abs() < f32::MIN_POSITIVE { 0.0 } else { x }
 }

@@ -38,3 +38,21 @@ fn projection_clamps_only_negative_entries() {
     p.project_nonnegative();
     assert_eq!(p.value, vec![0.0, 0.0, 2.5, 0.0]);
 }
+
+/// A gradient that stops: m decays by β₁ per step and must reach exactly 0 instead of
+/// lingering as a (slow) subnormal float.
+#[test]
+fn adam_moments_never_go_subnormal() {
+    let mut p = Param::new(vec![0.5], &[1]);
+    let mut adam = Adam::new([&p], 1e-3);
+    p.grad[0] = 1e-3;
+    adam.step([&mut p]);
+    p.grad[0] = 0.0;
+    for _ in 0..2000 {
+        adam.step([&mut p]);
+        let (_, m, v) = adam.state();
+        assert!(!m[0][0].is_subnormal() && !v[0][0].is_subnormal());
+    }
+    assert_eq!(adam.state().1[0][0], 0.0);
+    assert!(p.value[0].is_finite());
+}

@@ -17,8 +17,19 @@ fn main() {
         agent.set_parallel(true);
     }
     let t0 = std::time::Instant::now();
-    for _ in 0..n {
-        agent.update(&replay);
+    let mut tb = t0;
+    for i in 0..n {
+        let s = agent.update(&replay);
+        if (i + 1) % 200 == 0 {
+            println!(
+                "  updates {}: {:.2} ms/update, critic loss {:.3e}, q {:.3e}",
+                i + 1,
+                tb.elapsed().as_secs_f64() * 5.0,
+                s.critic_loss,
+                s.q_mean
+            );
+            tb = std::time::Instant::now();
+        }
     }
     let dt = t0.elapsed().as_secs_f64();
     println!(

@@ -251,6 +251,17 @@ impl Td3 {
         self.rng.set_word_pos(rng_word_pos);
     }
 
+    /// Rescales the Actor's hidden layers so each fires at about `rate` on these raw
+    /// observations (`[batch, 24]`, e.g. the warm-up's), and makes the target Actor a copy
+    /// again. Call before the first update. Returns the firing rates reached.
+    pub fn calibrate_actor_firing(&mut self, obs: &[f32], batch: usize, rate: f32) -> (f32, f32) {
+        let rates = self.actor.calibrate_firing(obs, batch, rate);
+        for (t, a) in self.actor_target.params_mut().zip(self.actor.params()) {
+            t.value.copy_from_slice(&a.value);
+        }
+        rates
+    }
+
     /// The deterministic action for one raw observation (evaluation).
     pub fn act(&mut self, obs: &[f32]) -> [f32; ACTION_DIM] {
         self.actor.act(obs)

@@ -348,3 +348,27 @@ fn learns_a_one_step_bandit() {
     let err = off(&mut agent);
     assert!(err < 0.15, "learned mean action is {err} from (0.5, −0.3)");
 }
+
+#[test]
+fn calibration_sets_firing_and_keeps_the_target_a_copy() {
+    let replay = random_replay(9, 256);
+    let mut batch = td3::Batch::default();
+    replay.sample_into(256, &mut ChaCha8Rng::seed_from_u64(0), &mut batch);
+    let mut agent = Td3::new(&TrainConfig {
+        init_firing_rate: 0.25,
+        ..small_config(9)
+    })
+    .unwrap();
+    let (r1, r2) = agent.calibrate_actor_firing(&batch.obs, 256, 0.25);
+    assert!(
+        (r1 - 0.25).abs() < 0.08 && (r2 - 0.25).abs() < 0.08,
+        "{r1} {r2}"
+    );
+    let a: Vec<_> = agent.actor.params().map(|p| p.value.clone()).collect();
+    let t: Vec<_> = agent
+        .actor_target
+        .params()
+        .map(|p| p.value.clone())
+        .collect();
+    assert_eq!(a, t);
+}
