@@ -12,12 +12,12 @@ pub type Tensors = BTreeMap<String, (Vec<usize>, Vec<f32>)>;
 #[derive(Debug, thiserror::Error)]
 pub enum TensorIoError {
     /// The file system refused.
-    #[error("{path}: {source}")]
+    #[error("{path}: {error}")]
     Io {
         /// File concerned.
         path: PathBuf,
-        /// Underlying error.
-        source: std::io::Error,
+        /// Underlying error (in the message, not chained, so it is printed once).
+        error: std::io::Error,
     },
     /// The bytes are not a valid safetensors file.
     #[error("{path}: not a valid safetensors file: {reason}")]
@@ -109,9 +109,9 @@ pub fn to_bytes(
 
 /// Writes `bytes` to `path` atomically: a temporary file beside it, then a rename.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), TensorIoError> {
-    let io = |source| TensorIoError::Io {
+    let io = |error| TensorIoError::Io {
         path: path.to_path_buf(),
-        source,
+        error,
     };
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(io)?;
@@ -149,9 +149,9 @@ pub struct TensorFile {
 impl TensorFile {
     /// Reads and parses `path`; every tensor must be f32.
     pub fn load(path: &Path) -> Result<Self, TensorIoError> {
-        let bytes = std::fs::read(path).map_err(|source| TensorIoError::Io {
+        let bytes = std::fs::read(path).map_err(|error| TensorIoError::Io {
             path: path.to_path_buf(),
-            source,
+            error,
         })?;
         Self::from_bytes(path, &bytes)
     }

@@ -95,8 +95,10 @@ pub struct TrainConfig {
     /// Fixed per-feature scale of the raw observation (24 values) for Actor and Critics;
     /// empty = LiDAR and distance ÷ 10, heading ÷ π, v and ω × 1.
     pub input_scale: Vec<f32>,
-    /// If > 0, rescale fc1/fc2 at the start so each layer fires at this rate on the
-    /// `learning_starts` random-policy observations (0 = keep PyTorch's initialisation).
+    /// If > 0, the training loop calls `Td3::calibrate_actor_firing` on the warm-up
+    /// (random-policy) observations before the first update, so each hidden layer starts
+    /// firing at this rate; 0 keeps PyTorch's initialisation, which with W ≥ 0 and the default
+    /// input scale fires no neuron at all (measured: 0% in both layers).
     pub init_firing_rate: f32,
     /// Critic hidden widths `[after s, after [h, a]]`.
     pub critic_hidden: [usize; 2],
@@ -141,7 +143,7 @@ impl Default for TrainConfig {
             constrained: true,
             input_encoding: "direct".into(),
             input_scale: Vec::new(),
-            init_firing_rate: 0.0,
+            init_firing_rate: 0.3,
             critic_hidden: [800, 600],
             threads: 1,
         }
