@@ -18,31 +18,57 @@ pub fn to_csv(rows: &[EpochMetrics]) -> String {
 
 /// Reads a `metrics.csv`; errors name the file, line and column.
 pub fn read(path: &Path) -> Result<Vec<EpochMetrics>> {
-    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
-    let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty());
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty());
     let Some((_, header)) = lines.next() else {
-        bail!("{}: empty file (expected a header line: {})", path.display(), METRICS_COLUMNS.join(","));
+        bail!(
+            "{}: empty file (expected a header line: {})",
+            path.display(),
+            METRICS_COLUMNS.join(",")
+        );
     };
     let cols: Vec<&str> = header.split(',').map(str::trim).collect();
     let index = |name: &str| cols.iter().position(|c| *c == name);
     let required = ["epoch", "env_steps", "avg_reward", "success_rate"];
     for r in required {
         if index(r).is_none() {
-            bail!("{}: line 1: missing column `{r}` (header: {header})", path.display());
+            bail!(
+                "{}: line 1: missing column `{r}` (header: {header})",
+                path.display()
+            );
         }
     }
     let mut rows = Vec::new();
     for (i, line) in lines {
         let cells: Vec<&str> = line.split(',').map(str::trim).collect();
         if cells.len() != cols.len() {
-            bail!("{}: line {}: {} values, the header has {}", path.display(), i + 1, cells.len(), cols.len());
+            bail!(
+                "{}: line {}: {} values, the header has {}",
+                path.display(),
+                i + 1,
+                cells.len(),
+                cols.len()
+            );
         }
         let get = |name: &str| -> Result<f64> {
             match index(name) {
                 None => Ok(0.0),
-                Some(j) => cells[j].parse::<f64>().ok().filter(|v| !v.is_nan() || name != "epoch").with_context(|| {
-                    format!("{}: line {}: column `{name}`: {:?} is not a number", path.display(), i + 1, cells[j])
-                }),
+                Some(j) => cells[j]
+                    .parse::<f64>()
+                    .ok()
+                    .filter(|v| !v.is_nan() || name != "epoch")
+                    .with_context(|| {
+                        format!(
+                            "{}: line {}: column `{name}`: {:?} is not a number",
+                            path.display(),
+                            i + 1,
+                            cells[j]
+                        )
+                    }),
             }
         };
         rows.push(EpochMetrics {

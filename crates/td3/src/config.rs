@@ -250,10 +250,18 @@ impl TrainConfig {
             }
         }
         if !(self.curriculum_start.is_finite() && self.curriculum_start >= 0.0) {
-            return Err(range("curriculum_start", self.curriculum_start, "must be ≥ 0 m (0 = off)"));
+            return Err(range(
+                "curriculum_start",
+                self.curriculum_start,
+                "must be ≥ 0 m (0 = off)",
+            ));
         }
         if !(self.curriculum_step.is_finite() && self.curriculum_step >= 0.0) {
-            return Err(range("curriculum_step", self.curriculum_step, "must be ≥ 0 m"));
+            return Err(range(
+                "curriculum_step",
+                self.curriculum_step,
+                "must be ≥ 0 m",
+            ));
         }
         if self.curriculum_window == 0 || self.curriculum_successes > self.curriculum_window {
             return Err(range(
@@ -263,7 +271,21 @@ impl TrainConfig {
             ));
         }
         if !self.progress_reward.is_finite() {
-            return Err(range("progress_reward", self.progress_reward, "must be finite"));
+            return Err(range(
+                "progress_reward",
+                self.progress_reward,
+                "must be finite",
+            ));
+        }
+        if self.eval_every == 0 || self.eval_episodes == 0 || self.total_steps == 0 {
+            return Err(range(
+                "eval_every",
+                format!(
+                    "eval_every = {}, eval_episodes = {}, total_steps = {}",
+                    self.eval_every, self.eval_episodes, self.total_steps
+                ),
+                "each must be at least 1",
+            ));
         }
         if self.policy_delay == 0 {
             return Err(range("policy_delay", 0, "must be at least 1"));

@@ -50,14 +50,23 @@ pub fn run_episode(
         on_step(env, &out);
         reward += out.reward;
         if out.done() {
-            return EpisodeResult { reward, reached: out.reached, collided: out.collided, steps: env.steps() };
+            return EpisodeResult {
+                reward,
+                reached: out.reached,
+                collided: out.collided,
+                steps: env.steps(),
+            };
         }
     }
 }
 
 /// Runs `episodes` episodes, each from a fresh random reset of `env` (whose seed fixes
 /// them), and summarises them.
-pub fn evaluate(actor: &mut SpikingActor, env: &mut Env, episodes: usize) -> Result<EvalSummary, NavError> {
+pub fn evaluate(
+    actor: &mut SpikingActor,
+    env: &mut Env,
+    episodes: usize,
+) -> Result<EvalSummary, NavError> {
     let mut results = Vec::with_capacity(episodes);
     for _ in 0..episodes {
         env.reset()?;

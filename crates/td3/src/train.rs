@@ -212,7 +212,13 @@ impl Trainer {
     /// Puts a resumed run's counters back: steps, epochs, curriculum radius, wall time.
     /// The replay buffer starts empty and refills for `learning_starts` steps before
     /// updates resume.
-    pub fn restore_progress(&mut self, env_steps: u64, epoch: u64, goal_radius: Option<f64>, wall_s: f64) {
+    pub fn restore_progress(
+        &mut self,
+        env_steps: u64,
+        epoch: u64,
+        goal_radius: Option<f64>,
+        wall_s: f64,
+    ) {
         self.step = env_steps;
         self.epoch = epoch;
         self.curriculum.set_radius(goal_radius);
@@ -245,7 +251,8 @@ impl Trainer {
 
         // 3. Store. Easy to overlook: only a terminal state cuts the bootstrap; a
         //    truncation at max_steps is stored as non-terminal.
-        self.replay.push(&self.obs, &action, reward, &self.next_obs, out.terminated);
+        self.replay
+            .push(&self.obs, &action, reward, &self.next_obs, out.terminated);
         std::mem::swap(&mut self.obs, &mut self.next_obs);
         if out.done() {
             self.acc.episodes += 1;
@@ -271,7 +278,7 @@ impl Trainer {
         }
 
         // 5. Evaluate every `eval_every` steps on fixed episodes with goals anywhere.
-        if self.step % self.cfg.eval_every == 0 || self.finished() {
+        if self.step.is_multiple_of(self.cfg.eval_every) || self.finished() {
             return Ok(Some(self.end_epoch()?));
         }
         Ok(None)
@@ -280,7 +287,11 @@ impl Trainer {
     /// Evaluation on the full task: the same `eval_episodes` episodes every epoch.
     pub fn evaluate(&mut self) -> Result<EvalSummary, TrainError> {
         let mut env = Env::new(self.eval_scenario.clone(), self.cfg.seed ^ EVAL_SEED);
-        Ok(evaluate(&mut self.agent.actor, &mut env, self.cfg.eval_episodes as usize)?)
+        Ok(evaluate(
+            &mut self.agent.actor,
+            &mut env,
+            self.cfg.eval_episodes as usize,
+        )?)
     }
 
     fn end_epoch(&mut self) -> Result<EpochMetrics, TrainError> {

@@ -30,7 +30,8 @@ pub fn run(args: &EvalArgs) -> Result<()> {
     if args.episodes == 0 {
         anyhow::bail!("--episodes must be at least 1");
     }
-    let mut actor = SpikingActor::load(&args.model).with_context(|| format!("loading model {}", args.model.display()))?;
+    let mut actor = SpikingActor::load(&args.model)
+        .with_context(|| format!("loading model {}", args.model.display()))?;
     let scenario = Scenario::from_file(&args.scenario)?;
     let mut env = Env::new(scenario, args.seed);
     let s = td3::evaluate(&mut actor, &mut env, args.episodes)?;

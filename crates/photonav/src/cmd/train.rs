@@ -47,14 +47,17 @@ pub const SUMMARY_FILE: &str = "summary.json";
 
 /// Reads and validates a training config file.
 pub fn load_config(path: &Path) -> Result<TrainConfig> {
-    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read config {}", path.display()))?;
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("cannot read config {}", path.display()))?;
     TrainConfig::from_toml_str(&text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))
 }
 
 /// Runs `photonav train`.
 pub fn run(args: &TrainArgs) -> Result<()> {
     let (dir, mut cfg) = if args.resume {
-        let Some(dir) = args.out.clone() else { bail!("--resume needs --out RUN_DIR (the run to continue)") };
+        let Some(dir) = args.out.clone() else {
+            bail!("--resume needs --out RUN_DIR (the run to continue)")
+        };
         let cfg = load_config(&dir.join(CONFIG_FILE))?;
         (dir, cfg)
     } else {
@@ -62,9 +65,13 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         let dir = match &args.out {
             Some(d) => {
                 if d.join(METRICS_FILE).exists() {
-                    bail!("{} already holds a run (use --resume to continue it, or another --out)", d.display());
+                    bail!(
+                        "{} already holds a run (use --resume to continue it, or another --out)",
+                        d.display()
+                    );
                 }
-                std::fs::create_dir_all(d).with_context(|| format!("cannot create {}", d.display()))?;
+                std::fs::create_dir_all(d)
+                    .with_context(|| format!("cannot create {}", d.display()))?;
                 d.clone()
             }
             None => crate::fsutil::new_run_dir("train")?,
@@ -102,13 +109,20 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         // A second Ctrl-C while saving falls through to the default (the handler is once).
         let _ = ctrlc::set_handler(move || stop.store(true, Ordering::SeqCst));
     }
-    let bar = if args.quiet { ProgressBar::hidden() } else { ProgressBar::new(cfg.total_steps) };
+    let bar = if args.quiet {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::new(cfg.total_steps)
+    };
     bar.set_style(
         ProgressStyle::with_template("{bar:30} {pos}/{len} steps  {per_sec}  eta {eta}  {msg}")
             .expect("valid template"),
     );
     bar.set_position(trainer.env_steps());
-    let mut best = rows.iter().map(|r| r.success_rate).fold(f64::NEG_INFINITY, f64::max);
+    let mut best = rows
+        .iter()
+        .map(|r| r.success_rate)
+        .fold(f64::NEG_INFINITY, f64::max);
     while !trainer.finished() && !stop.load(Ordering::SeqCst) {
         let epoch = trainer.step()?;
         if trainer.env_steps() % 256 == 0 {
@@ -139,26 +153,42 @@ pub fn run(args: &TrainArgs) -> Result<()> {
     bar.finish_and_clear();
     save_run(&dir, &trainer, &rows)?;
     let summary = summarise(&cfg, &rows, trainer.wall_s(), !trainer.finished());
-    write_atomic(&dir.join(SUMMARY_FILE), serde_json::to_string_pretty(&summary)?.as_bytes())?;
+    write_atomic(
+        &dir.join(SUMMARY_FILE),
+        serde_json::to_string_pretty(&summary)?.as_bytes(),
+    )?;
     println!("{}", serde_json::to_string(&summary)?);
     if stop.load(Ordering::SeqCst) {
-        eprintln!("interrupted: saved {}; continue with --resume --out {}", dir.display(), dir.display());
+        eprintln!(
+            "interrupted: saved {}; continue with --resume --out {}",
+            dir.display(),
+            dir.display()
+        );
     }
     Ok(())
 }
 
 /// Writes metrics, the learner checkpoint and the Actor (each atomically).
 fn save_run(dir: &Path, trainer: &Trainer, rows: &[td3::EpochMetrics]) -> Result<()> {
-    write_atomic(&dir.join(METRICS_FILE), metrics_csv::to_csv(rows).as_bytes())?;
+    write_atomic(
+        &dir.join(METRICS_FILE),
+        metrics_csv::to_csv(rows).as_bytes(),
+    )?;
     trainer.agent.save_checkpoint(&dir.join(CHECKPOINT_FILE))?;
     trainer.agent.actor.save(&dir.join(MODEL_FILE))?;
     Ok(())
 }
 
 /// Mean ± std over the last `summary_fraction` of epochs (the paper's metric).
-pub fn summarise(cfg: &TrainConfig, rows: &[td3::EpochMetrics], wall_s: f64, interrupted: bool) -> serde_json::Value {
+pub fn summarise(
+    cfg: &TrainConfig,
+    rows: &[td3::EpochMetrics],
+    wall_s: f64,
+    interrupted: bool,
+) -> serde_json::Value {
     let col = |f: fn(&td3::EpochMetrics) -> f64| rows.iter().map(f).collect::<Vec<f64>>();
-    let tail = |v: Vec<f64>| tail_mean_std(&v, cfg.summary_fraction).unwrap_or((f64::NAN, f64::NAN));
+    let tail =
+        |v: Vec<f64>| tail_mean_std(&v, cfg.summary_fraction).unwrap_or((f64::NAN, f64::NAN));
     let (sr, sr_std) = tail(col(|r| r.success_rate));
     let (rw, rw_std) = tail(col(|r| r.avg_reward));
     serde_json::json!({
