@@ -5,13 +5,33 @@ use snn::{ActorConfig, InputEncoding, SpikingActor};
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let path = args.first().expect("usage: export_sample OUT.safetensors [T] [encoding]");
-    let steps = args.get(1).map_or(1, |t| t.parse().expect("T must be a whole number"));
-    let encoding = args.get(2).map_or(InputEncoding::Direct, |e| InputEncoding::from_name(e).expect("direct or split-signed"));
-    let mut actor = SpikingActor::with_seed(ActorConfig { steps, encoding, ..ActorConfig::default() }, 7);
+    let path = args
+        .first()
+        .expect("usage: export_sample OUT.safetensors [T] [encoding]");
+    let steps = args
+        .get(1)
+        .map_or(1, |t| t.parse().expect("T must be a whole number"));
+    let encoding = args.get(2).map_or(InputEncoding::Direct, |e| {
+        InputEncoding::from_name(e).expect("direct or split-signed")
+    });
+    let mut actor = SpikingActor::with_seed(
+        ActorConfig {
+            steps,
+            encoding,
+            ..ActorConfig::default()
+        },
+        7,
+    );
     // Fire about a third of the neurons on typical observations, so spikes are informative.
-    let obs: Vec<f32> = (0..64).flat_map(|k| snn::bench::sample_observation().map(|v| v * (0.5 + k as f32 / 64.0))).collect();
+    let obs: Vec<f32> = (0..64)
+        .flat_map(|k| snn::bench::sample_observation().map(|v| v * (0.5 + k as f32 / 64.0)))
+        .collect();
     let rates = actor.calibrate_firing(&obs, 64, 0.3);
-    actor.save(std::path::Path::new(path)).expect("write the model file");
-    eprintln!("wrote {path} (T = {steps}, {}, firing rates {rates:?})", encoding.name());
+    actor
+        .save(std::path::Path::new(path))
+        .expect("write the model file");
+    eprintln!(
+        "wrote {path} (T = {steps}, {}, firing rates {rates:?})",
+        encoding.name()
+    );
 }

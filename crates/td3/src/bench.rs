@@ -33,7 +33,8 @@ pub fn setup(batch: usize, threads: usize) -> (Td3, ReplayBuffer) {
 
 /// Full TD3 updates per second at `batch` (sampling included; averaged over the policy delay,
 /// so half the updates train the Actor): 20 warm-up updates, then the median rate of 5 blocks
-/// of 20. Uses 2 threads for the large matrix products.
+/// of 20. Uses 2 threads (twin Critics in parallel, large products split); note that this
+/// sets the process-wide `nn::matmul::set_threads(2)`.
 pub fn td3_updates_per_s(batch: usize) -> f64 {
     let (mut agent, replay) = setup(batch, 2);
     for _ in 0..20 {
