@@ -349,16 +349,23 @@ mod tests {
 
     #[test]
     fn thread_count_does_not_change_results() {
-        let (m, n, k) = (256, 600, 802);
-        let a = data(m * k, 5);
-        let b = data(n * k, 6);
-        let mut c1 = vec![0.0; m * n];
-        let mut c2 = vec![0.0; m * n];
-        set_threads(1);
-        matmul_abt(&mut c1, &a, &b, m, n, k, false);
-        set_threads(2);
-        matmul_abt(&mut c2, &a, &b, m, n, k, false);
-        set_threads(1);
-        assert_eq!(c1, c2);
+        // The Critic's l2 at batch 256: forward, input gradient, weight gradient (k = batch,
+        // where a split of the reduction would show).
+        let (bt, o, i) = (256, 600, 802);
+        let x = data(bt * i, 5);
+        let w = data(o * i, 6);
+        let dy = data(bt * o, 7);
+        let run = |threads| {
+            set_threads(threads);
+            let mut y = vec![0.0; bt * o];
+            let mut dx = vec![0.0; bt * i];
+            let mut dw = vec![0.0; o * i];
+            matmul_abt(&mut y, &x, &w, bt, o, i, false);
+            matmul_ab(&mut dx, &dy, &w, bt, i, o, false);
+            matmul_atb(&mut dw, &dy, &x, o, i, bt, false);
+            set_threads(1);
+            (y, dx, dw)
+        };
+        assert!(run(1) == run(2), "2 threads changed a result");
     }
 }

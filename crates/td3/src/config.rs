@@ -102,7 +102,8 @@ pub struct TrainConfig {
     pub init_firing_rate: f32,
     /// Critic hidden widths `[after s, after [h, a]]`.
     pub critic_hidden: [usize; 2],
-    /// Threads for the matrix products (1 or 2 on the dev machine).
+    /// Threads for the update (2 on the 2-core dev machine: twin Critics in parallel and
+    /// large products split; results do not depend on it).
     pub threads: usize,
 }
 
@@ -145,7 +146,7 @@ impl Default for TrainConfig {
             input_scale: Vec::new(),
             init_firing_rate: 0.3,
             critic_hidden: [800, 600],
-            threads: 1,
+            threads: 2,
         }
     }
 }
