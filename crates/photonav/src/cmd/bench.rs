@@ -26,6 +26,21 @@ pub fn run(args: &BenchArgs) -> Result<()> {
             "default arena, 180 rays, 4 random boxes, 2 moving discs, one core",
         ),
         (
+            "td3_updates_per_s_b64",
+            td3::bench::td3_updates_per_s(64),
+            "one TD3 update, batch 64, spiking Actor 24x128x128x2 + twin Critics 800x600",
+        ),
+        (
+            "td3_updates_per_s_b256",
+            td3::bench::td3_updates_per_s(256),
+            "the same at batch 256",
+        ),
+        (
+            "actor_inference_us",
+            snn::bench::actor_inference_us(),
+            "spiking Actor on one state, T = 1, one core",
+        ),
+        (
             "laser_channel_samples_per_s",
             super::laser::laser_channel_samples_per_s()?,
             "128 lasers x 100 samples of 5 ns, 100 ps pulses, noiseless, all cores",

@@ -1,0 +1,89 @@
+//! `photonav train`, `--resume`, `eval` and `act` on a tiny setting.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn photonav(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_photonav"))
+        .args(args)
+        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
+        .output()
+        .unwrap()
+}
+
+fn ok(o: &Output) -> String {
+    assert!(o.status.success(), "stderr: {}", String::from_utf8_lossy(&o.stderr));
+    String::from_utf8(o.stdout.clone()).unwrap()
+}
+
+const TINY: &str = r#"
+scenario = "scenarios/empty.toml"
+total_steps = 600
+learning_starts = 100
+batch_size = 16
+eval_every = 300
+eval_episodes = 2
+actor_h1 = 16
+actor_h2 = 16
+critic_hidden = [32, 24]
+"#;
+
+#[test]
+fn train_resume_eval_act() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = dir.path().join("tiny.toml");
+    std::fs::write(&cfg, TINY).unwrap();
+    let run = dir.path().join("run with spaces");
+    let run_s = run.to_str().unwrap();
+    let out = ok(&photonav(&["train", "--config", cfg.to_str().unwrap(), "--out", run_s, "--quiet"]));
+    let summary: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
+    assert_eq!(summary["epochs"], 2);
+    for f in ["config.toml", "metrics.csv", "model.safetensors", "checkpoint.safetensors", "summary.json"] {
+        assert!(run.join(f).exists(), "{f}");
+    }
+    let metrics = std::fs::read_to_string(run.join("metrics.csv")).unwrap();
+    assert!(metrics.starts_with("epoch,env_steps,avg_reward,success_rate,collision_rate,timeout_rate,critic_loss,actor_loss,mean_q,wall_s"));
+    assert_eq!(metrics.lines().count(), 3);
+
+    // A second `train` into the same folder refuses; `--resume` continues to 900 steps.
+    let o = photonav(&["train", "--config", cfg.to_str().unwrap(), "--out", run_s, "--quiet"]);
+    assert!(!o.status.success());
+    ok(&photonav(&["train", "--resume", "--out", run_s, "--steps", "900", "--quiet"]));
+    let metrics = std::fs::read_to_string(run.join("metrics.csv")).unwrap();
+    let last = metrics.lines().last().unwrap();
+    assert!(last.starts_with("3,900,"), "{last}");
+
+    // eval: DESIGN.md's JSON.
+    let model = run.join("model.safetensors");
+    let out = ok(&photonav(&[
+        "eval", "--model", model.to_str().unwrap(), "--scenario", "scenarios/empty.toml", "--episodes", "3", "--seed", "4", "--json",
+    ]));
+    let v: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
+    for k in ["success_rate", "collision_rate", "timeout_rate", "avg_reward"] {
+        assert!(v[k].is_number(), "{k}");
+    }
+    assert_eq!(v["episodes"], 3);
+    let sum = v["success_rate"].as_f64().unwrap() + v["collision_rate"].as_f64().unwrap() + v["timeout_rate"].as_f64().unwrap();
+    assert!((sum - 1.0).abs() < 1e-12);
+}
+
+#[test]
+fn bad_configs_are_clear_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    for (text, needle) in [
+        ("batch_sise = 3\n", "batch_sise"),
+        ("gamma = 1.5\n", "gamma"),
+        ("surrogate = \"relu\"\n", "surrogate"),
+        ("scenario = \"nowhere.toml\"\n", "nowhere.toml"),
+    ] {
+        let cfg = dir.path().join("bad.toml");
+        std::fs::write(&cfg, text).unwrap();
+        let o = photonav(&["train", "--config", cfg.to_str().unwrap(), "--out", dir.path().join("r").to_str().unwrap(), "--quiet"]);
+        assert!(!o.status.success());
+        let e = String::from_utf8_lossy(&o.stderr);
+        assert!(e.contains(needle) && !e.contains("panicked"), "{e}");
+    }
+    let o = photonav(&["eval", "--model", Path::new("/nonexistent.safetensors").to_str().unwrap(), "--json"]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("nonexistent.safetensors"));
+}
