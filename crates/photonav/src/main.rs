@@ -7,6 +7,7 @@ mod cmd;
 mod figures;
 mod fsutil;
 mod metrics_csv;
+mod report;
 
 use clap::{Parser, Subcommand};
 
@@ -30,6 +31,8 @@ enum Command {
     Laser(cmd::laser::LaserArgs),
     /// Energy and latency of the laser layer (the paper's estimate).
     Energy(cmd::energy::EnergyArgs),
+    /// The whole paper with the bundled model: evaluation, co-inference, energy, report.
+    Run(cmd::run::RunArgs),
     /// Train the spiking TD3 agent into runs/NAME/.
     Train(cmd::train::TrainArgs),
     /// Evaluate a trained Actor on random episodes of a scenario.
@@ -48,8 +51,9 @@ fn main() {
         Some(Command::Energy(a)) => cmd::energy::run(&a),
         Some(Command::Act(a)) => cmd::act::run(&a),
         Some(Command::Train(a)) => cmd::train::run(&a),
+        Some(Command::Run(a)) => cmd::run::run(&a),
         Some(Command::Eval(a)) => cmd::eval::run(&a),
-        None => cmd::demo::run(),
+        None => cmd::run::run(&cmd::run::RunArgs::default()),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

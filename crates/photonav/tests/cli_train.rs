@@ -12,7 +12,11 @@ fn photonav(args: &[&str]) -> Output {
 }
 
 fn ok(o: &Output) -> String {
-    assert!(o.status.success(), "stderr: {}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        o.status.success(),
+        "stderr: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     String::from_utf8(o.stdout.clone()).unwrap()
 }
 
@@ -35,10 +39,23 @@ fn train_resume_eval_act() {
     std::fs::write(&cfg, TINY).unwrap();
     let run = dir.path().join("run with spaces");
     let run_s = run.to_str().unwrap();
-    let out = ok(&photonav(&["train", "--config", cfg.to_str().unwrap(), "--out", run_s, "--quiet"]));
+    let out = ok(&photonav(&[
+        "train",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--out",
+        run_s,
+        "--quiet",
+    ]));
     let summary: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
     assert_eq!(summary["epochs"], 2);
-    for f in ["config.toml", "metrics.csv", "model.safetensors", "checkpoint.safetensors", "summary.json"] {
+    for f in [
+        "config.toml",
+        "metrics.csv",
+        "model.safetensors",
+        "checkpoint.safetensors",
+        "summary.json",
+    ] {
         assert!(run.join(f).exists(), "{f}");
     }
     let metrics = std::fs::read_to_string(run.join("metrics.csv")).unwrap();
@@ -46,9 +63,18 @@ fn train_resume_eval_act() {
     assert_eq!(metrics.lines().count(), 3);
 
     // A second `train` into the same folder refuses; `--resume` continues to 900 steps.
-    let o = photonav(&["train", "--config", cfg.to_str().unwrap(), "--out", run_s, "--quiet"]);
+    let o = photonav(&[
+        "train",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--out",
+        run_s,
+        "--quiet",
+    ]);
     assert!(!o.status.success());
-    ok(&photonav(&["train", "--resume", "--out", run_s, "--steps", "900", "--quiet"]));
+    ok(&photonav(&[
+        "train", "--resume", "--out", run_s, "--steps", "900", "--quiet",
+    ]));
     let metrics = std::fs::read_to_string(run.join("metrics.csv")).unwrap();
     let last = metrics.lines().last().unwrap();
     assert!(last.starts_with("3,900,"), "{last}");
@@ -56,14 +82,30 @@ fn train_resume_eval_act() {
     // eval: DESIGN.md's JSON.
     let model = run.join("model.safetensors");
     let out = ok(&photonav(&[
-        "eval", "--model", model.to_str().unwrap(), "--scenario", "scenarios/empty.toml", "--episodes", "3", "--seed", "4", "--json",
+        "eval",
+        "--model",
+        model.to_str().unwrap(),
+        "--scenario",
+        "scenarios/empty.toml",
+        "--episodes",
+        "3",
+        "--seed",
+        "4",
+        "--json",
     ]));
     let v: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
-    for k in ["success_rate", "collision_rate", "timeout_rate", "avg_reward"] {
+    for k in [
+        "success_rate",
+        "collision_rate",
+        "timeout_rate",
+        "avg_reward",
+    ] {
         assert!(v[k].is_number(), "{k}");
     }
     assert_eq!(v["episodes"], 3);
-    let sum = v["success_rate"].as_f64().unwrap() + v["collision_rate"].as_f64().unwrap() + v["timeout_rate"].as_f64().unwrap();
+    let sum = v["success_rate"].as_f64().unwrap()
+        + v["collision_rate"].as_f64().unwrap()
+        + v["timeout_rate"].as_f64().unwrap();
     assert!((sum - 1.0).abs() < 1e-12);
 }
 
@@ -78,12 +120,24 @@ fn bad_configs_are_clear_errors() {
     ] {
         let cfg = dir.path().join("bad.toml");
         std::fs::write(&cfg, text).unwrap();
-        let o = photonav(&["train", "--config", cfg.to_str().unwrap(), "--out", dir.path().join("r").to_str().unwrap(), "--quiet"]);
+        let o = photonav(&[
+            "train",
+            "--config",
+            cfg.to_str().unwrap(),
+            "--out",
+            dir.path().join("r").to_str().unwrap(),
+            "--quiet",
+        ]);
         assert!(!o.status.success());
         let e = String::from_utf8_lossy(&o.stderr);
         assert!(e.contains(needle) && !e.contains("panicked"), "{e}");
     }
-    let o = photonav(&["eval", "--model", Path::new("/nonexistent.safetensors").to_str().unwrap(), "--json"]);
+    let o = photonav(&[
+        "eval",
+        "--model",
+        Path::new("/nonexistent.safetensors").to_str().unwrap(),
+        "--json",
+    ]);
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("nonexistent.safetensors"));
 }

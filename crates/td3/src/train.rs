@@ -271,12 +271,16 @@ impl Trainer {
         // Easy to overlook: with W ≥ 0, no biases and PyTorch's init no neuron fires at
         // first, so the surrogate gradient is tiny; once, when warm-up ends, rescale the
         // hidden layers so `init_firing_rate` of them fire on the warm-up states.
-        if warming_up && self.replay.len() == self.cfg.learning_starts as usize && self.cfg.init_firing_rate > 0.0 {
+        if warming_up
+            && self.replay.len() == self.cfg.learning_starts as usize
+            && self.cfg.init_firing_rate > 0.0
+        {
             let n = self.replay.len().min(2048);
             let mut batch = crate::Batch::default();
             let mut rng = crate::component_rng(self.cfg.seed, "calibrate");
             self.replay.sample_into(n, &mut rng, &mut batch);
-            self.agent.calibrate_actor_firing(&batch.obs, n, self.cfg.init_firing_rate);
+            self.agent
+                .calibrate_actor_firing(&batch.obs, n, self.cfg.init_firing_rate);
         }
 
         // 4. Learn: the TD3 update (critics every call, actor + targets every

@@ -19,7 +19,12 @@ fn learns_to_navigate_the_empty_room() {
     let mut trainer = Trainer::new(cfg, scenario.clone()).unwrap();
     while !trainer.finished() {
         if let Some(m) = trainer.step().unwrap() {
-            eprintln!("{} steps: success {:.0}%, radius {:.1} m", m.env_steps, 100.0 * m.success_rate, m.goal_radius);
+            eprintln!(
+                "{} steps: success {:.0}%, radius {:.1} m",
+                m.env_steps,
+                100.0 * m.success_rate,
+                m.goal_radius
+            );
         }
     }
     let mut env = Env::new(scenario, 12345);

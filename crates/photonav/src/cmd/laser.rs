@@ -520,3 +520,17 @@ fn demo(a: &DemoArgs) -> Result<()> {
     }
     Ok(())
 }
+
+/// Writes the `photonav laser demo` figures with their default settings into `out`.
+pub fn demo_figures(out: &std::path::Path) -> Result<()> {
+    #[derive(clap::Parser)]
+    struct Defaults {
+        #[command(flatten)]
+        demo: DemoArgs,
+    }
+    let out = out
+        .to_str()
+        .with_context(|| format!("{} is not valid UTF-8", out.display()))?;
+    let d = <Defaults as clap::Parser>::try_parse_from(["demo", "--out", out])?;
+    demo(&d.demo)
+}

@@ -237,3 +237,45 @@ pub fn last_rays(env: &Env) -> Vec<(Vec2, Vec2)> {
         .map(|(i, r)| (c, c + Vec2::from_angle(p.yaw + lidar.ray_angle(i)) * *r))
         .collect()
 }
+
+/// Several world pictures side by side (e.g. evaluation episodes, each with its own
+/// random boxes).
+pub struct Gallery {
+    /// The panels, drawn row by row.
+    pub panels: Vec<WorldFigure>,
+    /// Panels per row.
+    pub columns: usize,
+}
+
+impl Figure for Gallery {
+    fn size(&self) -> (u32, u32) {
+        let cols = self.columns.max(1) as u32;
+        let rows = self.panels.len().div_ceil(self.columns.max(1)).max(1) as u32;
+        (cols * 520, rows * 520)
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()>
+    where
+        DB::ErrorType: 'static,
+    {
+        root.fill(&WHITE)?;
+        let cols = self.columns.max(1);
+        let rows = self.panels.len().div_ceil(cols).max(1);
+        for (area, panel) in root.split_evenly((rows, cols)).iter().zip(&self.panels) {
+            panel.draw(area)?;
+        }
+        Ok(())
+    }
+}
+
+/// The track of the episode `env` has just started, as a starting point for recording.
+pub fn start_track(env: &Env) -> Track {
+    let p = env.pose();
+    let g = env.goal();
+    Track {
+        start: (p.x, p.y, p.yaw),
+        goal: (g.x, g.y),
+        path: vec![(p.x, p.y)],
+        ..Track::default()
+    }
+}
