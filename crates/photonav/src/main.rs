@@ -3,6 +3,7 @@
 //! The binary only parses arguments, wires library crates together and prints; every
 //! piece of physics or learning lives in a library crate (`navsim`, `dfbsa`, ...).
 
+mod ablation;
 mod cmd;
 mod figures;
 mod fsutil;
@@ -36,6 +37,8 @@ enum Command {
     Eval(cmd::eval::EvalArgs),
     /// Run the Actor on recorded observations: action and layer-2 currents/spikes per row.
     Act(cmd::act::ActArgs),
+    /// Ablation grid (settings × seeds): run here or as a Slurm array; `collect` aggregates.
+    Ablate(cmd::ablate::AblateArgs),
 }
 
 fn main() {
@@ -49,6 +52,7 @@ fn main() {
         Some(Command::Act(a)) => cmd::act::run(&a),
         Some(Command::Train(a)) => cmd::train::run(&a),
         Some(Command::Eval(a)) => cmd::eval::run(&a),
+        Some(Command::Ablate(a)) => cmd::ablate::run(&a),
         None => cmd::demo::run(),
     };
     if let Err(e) = result {

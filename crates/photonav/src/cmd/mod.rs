@@ -1,5 +1,6 @@
 //! One module per subcommand: each has an `Args` struct (clap) and a `run` function.
 
+pub mod ablate;
 pub mod act;
 pub mod bench;
 pub mod demo;

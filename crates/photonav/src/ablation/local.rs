@@ -1,0 +1,131 @@
+//! Runs jobs as `photonav train` child processes, a few at a time, on this machine.
+
+use super::{Job, LOG_FILE, RunState, run_state, train_args};
+use anyhow::{Context, Result};
+use indicatif::{ProgressBar, ProgressStyle};
+use std::io::Write;
+use std::path::Path;
+use std::process::{Command, Stdio};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::Instant;
+
+/// How a job ended.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Outcome {
+    /// The run is finished.
+    Finished,
+    /// It stopped early but cleanly (Ctrl-C): `--resume` continues it.
+    Interrupted,
+    /// The process failed (exit status or spawn error, as text).
+    Failed(String),
+    /// Never started because of Ctrl-C.
+    NotStarted,
+}
+
+/// Runs `jobs` with `exe train …`, `parallel` at a time, each logging to its `train.log`;
+/// one failure does not stop the others. Once `stop` is set no new job starts (the running
+/// children get the terminal's Ctrl-C themselves and save a checkpoint).
+pub fn execute(
+    exe: &Path,
+    jobs: &[Job],
+    parallel: usize,
+    stop: &AtomicBool,
+    quiet: bool,
+) -> Vec<Outcome> {
+    let bar = if quiet {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::new(jobs.len() as u64)
+    };
+    bar.set_style(
+        ProgressStyle::with_template("{bar:30} {pos}/{len} runs  {elapsed}  {msg}")
+            .expect("valid template"),
+    );
+    bar.enable_steady_tick(std::time::Duration::from_millis(500));
+    let next = AtomicUsize::new(0);
+    let outcomes = Mutex::new(vec![Outcome::NotStarted; jobs.len()]);
+    let running: Arc<Mutex<Vec<String>>> = Arc::default();
+    let say = |line: String| {
+        if quiet {
+            eprintln!("{line}");
+        } else {
+            bar.println(line);
+        }
+    };
+    std::thread::scope(|scope| {
+        for _ in 0..parallel.clamp(1, jobs.len().max(1)) {
+            scope.spawn(|| {
+                loop {
+                    if stop.load(Ordering::SeqCst) {
+                        break;
+                    }
+                    let i = next.fetch_add(1, Ordering::SeqCst);
+                    let Some(job) = jobs.get(i) else { break };
+                    running.lock().unwrap().push(job.id.clone());
+                    bar.set_message(running.lock().unwrap().join(", "));
+                    let t0 = Instant::now();
+                    let outcome = run_one(exe, job);
+                    running.lock().unwrap().retain(|r| *r != job.id);
+                    bar.set_message(running.lock().unwrap().join(", "));
+                    bar.inc(1);
+                    let secs = t0.elapsed().as_secs_f64();
+                    let log = job.dir.join(LOG_FILE);
+                    say(match &outcome {
+                        Outcome::Finished => format!("done    {} ({secs:.0} s)", job.id),
+                        Outcome::Interrupted => format!(
+                            "stopped {} ({secs:.0} s; rerun the same command to continue)",
+                            job.id
+                        ),
+                        Outcome::Failed(why) => {
+                            format!("FAILED  {} ({why}; see {})", job.id, log.display())
+                        }
+                        Outcome::NotStarted => unreachable!("run_one always runs"),
+                    });
+                    outcomes.lock().unwrap()[i] = outcome;
+                }
+            });
+        }
+    });
+    bar.finish_and_clear();
+    outcomes.into_inner().unwrap()
+}
+
+fn run_one(exe: &Path, job: &Job) -> Outcome {
+    match spawn_and_wait(exe, job) {
+        Err(e) => Outcome::Failed(format!("{e:#}")),
+        Ok(status) if !status.success() => Outcome::Failed(format!("train exited with {status}")),
+        Ok(_) => match run_state(&job.dir, job.total_steps) {
+            RunState::Finished => Outcome::Finished,
+            _ => Outcome::Interrupted,
+        },
+    }
+}
+
+fn spawn_and_wait(exe: &Path, job: &Job) -> Result<std::process::ExitStatus> {
+    let log_path = job.dir.join(LOG_FILE);
+    let mut log = std::fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(&log_path)
+        .with_context(|| format!("cannot open {}", log_path.display()))?;
+    let args = train_args(&job.dir, job.state);
+    writeln!(
+        log,
+        "=== photonav ablate: {} {}",
+        exe.display(),
+        args.iter()
+            .map(|a| a.to_string_lossy())
+            .collect::<Vec<_>>()
+            .join(" ")
+    )?;
+    let err = log.try_clone()?;
+    let mut child = Command::new(exe)
+        .args(&args)
+        .stdin(Stdio::null())
+        .stdout(log)
+        .stderr(err)
+        .spawn()
+        .with_context(|| format!("cannot start {}", exe.display()))?;
+    Ok(child.wait()?)
+}
