@@ -8,11 +8,19 @@ const ROOT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
 const EXE: &str = env!("CARGO_BIN_EXE_photonav");
 
 fn photonav(args: &[&str]) -> Output {
-    Command::new(EXE).args(args).current_dir(ROOT).output().unwrap()
+    Command::new(EXE)
+        .args(args)
+        .current_dir(ROOT)
+        .output()
+        .unwrap()
 }
 
 fn ok(o: &Output) -> String {
-    assert!(o.status.success(), "stderr: {}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        o.status.success(),
+        "stderr: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
@@ -63,26 +71,66 @@ fn read(p: &Path) -> String {
     std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
 }
 
-/// ablation.csv as (header, rows) of cells.
+/// CSV cells of one line (double-quoted cells may hold commas and `""`).
+fn cells(line: &str) -> Vec<String> {
+    let (mut out, mut cur, mut quoted, mut chars) =
+        (Vec::new(), String::new(), false, line.chars().peekable());
+    while let Some(c) = chars.next() {
+        match c {
+            '"' if quoted && chars.peek() == Some(&'"') => {
+                cur.push('"');
+                chars.next();
+            }
+            '"' => quoted = !quoted,
+            ',' if !quoted => out.push(std::mem::take(&mut cur)),
+            c => cur.push(c),
+        }
+    }
+    out.push(cur);
+    out
+}
+
+/// A CSV file as one map (column → cell) per row.
 fn csv(p: &Path) -> Vec<std::collections::HashMap<String, String>> {
     let text = read(p);
     let mut lines = text.lines();
-    let head: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
+    let head = cells(lines.next().unwrap());
     lines
-        .map(|l| head.iter().cloned().zip(l.split(',').map(String::from)).collect())
+        .map(|l| {
+            let row = cells(l);
+            assert_eq!(row.len(), head.len(), "{l}");
+            head.iter().cloned().zip(row).collect()
+        })
         .collect()
 }
 
-const RUNS: [&str; 4] = ["h16-T1/seed-0", "h16-T1/seed-1", "h8-T2/seed-0", "h8-T2/seed-1"];
+const RUNS: [&str; 4] = [
+    "h16-T1/seed-0",
+    "h16-T1/seed-1",
+    "h8-T2/seed-0",
+    "h8-T2/seed-1",
+];
 
 #[test]
 fn runs_in_parallel_skips_finished_resumes_started() {
     let dir = tempfile::tempdir().unwrap();
     let grid = write_grid(dir.path(), TINY);
     let out = dir.path().join("abl");
-    let args = ["ablate", "--grid", s(&grid), "--out", s(&out), "--jobs", "2", "--quiet"];
+    let args = [
+        "ablate",
+        "--grid",
+        s(&grid),
+        "--out",
+        s(&out),
+        "--jobs",
+        "2",
+        "--quiet",
+    ];
     let e = ok(&photonav(&args));
-    assert!(e.contains("4 runs (2 settings × 2 seeds), 0 finished, 4 to run"), "{e}");
+    assert!(
+        e.contains("4 runs (2 settings × 2 seeds), 0 finished, 4 to run"),
+        "{e}"
+    );
     for r in RUNS {
         let d = out.join(r);
         let cfg = read(&d.join("config.toml"));
@@ -94,22 +142,52 @@ fn runs_in_parallel_skips_finished_resumes_started() {
         assert!(read(&d.join("train.log")).contains("=== photonav ablate:"));
     }
     assert!(read(&out.join("h8-T2/seed-0/config.toml")).contains("snn_steps = 2\n"));
-    for f in ["ablation.md", "ablation.csv", "ablation-seeds.csv", "ablation.png", "ablation.svg", "plan.json"] {
+    for f in [
+        "ablation.md",
+        "ablation.csv",
+        "ablation-seeds.csv",
+        "ablation.png",
+        "ablation.svg",
+        "plan.json",
+    ] {
         assert!(out.join(f).is_file(), "{f}");
     }
     let rows = csv(&out.join("ablation.csv"));
     assert_eq!(rows.len(), 2);
-    assert_eq!((rows[0]["setting"].as_str(), rows[0]["seeds_finished"].as_str()), ("h16-T1", "2"));
-    assert_eq!(rows[1]["paper_success_mean"], "0.8");
+    assert_eq!(
+        (
+            rows[0]["setting"].as_str(),
+            rows[0]["seeds_finished"].as_str()
+        ),
+        ("h16-T1", "2")
+    );
+    assert_eq!(
+        (
+            rows[1]["label"].as_str(),
+            rows[1]["paper_success_mean"].as_str()
+        ),
+        ("8×8, T = 2", "0.8")
+    );
     assert_eq!(rows[1]["tail_epochs"], "2"); // ceil(0.2 × 3) = 1 epoch per seed, 2 seeds.
     let md = read(&out.join("ablation.md"));
-    assert!(md.contains("| 8×8, T = 2 |") && md.contains("58.22 ± 17.29") && md.contains("80.0% ± 8.3%"), "{md}");
+    assert!(
+        md.contains("| 8×8, T = 2 |")
+            && md.contains("58.22 ± 17.29")
+            && md.contains("80.0% ± 8.3%"),
+        "{md}"
+    );
 
     // Everything finished: a rerun trains nothing and leaves the metrics alone.
-    let before: Vec<String> = RUNS.iter().map(|r| read(&out.join(r).join("metrics.csv"))).collect();
+    let before: Vec<String> = RUNS
+        .iter()
+        .map(|r| read(&out.join(r).join("metrics.csv")))
+        .collect();
     let e = ok(&photonav(&args));
     assert!(e.contains("4 finished, 0 to run"), "{e}");
-    let after: Vec<String> = RUNS.iter().map(|r| read(&out.join(r).join("metrics.csv"))).collect();
+    let after: Vec<String> = RUNS
+        .iter()
+        .map(|r| read(&out.join(r).join("metrics.csv")))
+        .collect();
     assert_eq!(before, after);
 
     // A run killed after its first epoch (metrics + checkpoint, no summary) is resumed;
@@ -126,15 +204,65 @@ fn runs_in_parallel_skips_finished_resumes_started() {
     let e = ok(&photonav(&args));
     assert!(e.contains("2 finished, 2 to run"), "{e}");
     let log = read(&killed.join("train.log"));
-    assert!(log.lines().filter(|l| l.starts_with("===")).last().unwrap().contains("train --resume --out"), "{log}");
-    assert!(read(&killed.join("metrics.csv")).lines().last().unwrap().starts_with("3,300,"));
+    assert!(
+        log.lines()
+            .rfind(|l| l.starts_with("==="))
+            .unwrap()
+            .contains("train --resume --out"),
+        "{log}"
+    );
+    assert!(
+        read(&killed.join("metrics.csv"))
+            .lines()
+            .last()
+            .unwrap()
+            .starts_with("3,300,")
+    );
     let log = read(&early.join("train.log"));
-    assert!(log.lines().filter(|l| l.starts_with("===")).last().unwrap().contains("train --config"), "{log}");
+    assert!(
+        log.lines()
+            .rfind(|l| l.starts_with("==="))
+            .unwrap()
+            .contains("train --config"),
+        "{log}"
+    );
     assert_eq!(read(&early.join("metrics.csv")).lines().count(), 4);
 
-    // Changing a setting under a started run is refused, naming the key; growing
-    // total_steps extends the runs instead.
-    let e = fails(&photonav(&["ablate", "--grid", s(&write_grid(dir.path(), &TINY.replace("actor_h1 = 16", "actor_h1 = 12"))), "--out", s(&out), "--quiet"]));
+    // Growing total_steps extends every run (resumed from its checkpoint)…
+    let longer = write_grid(
+        dir.path(),
+        &TINY.replace("total_steps = 300", "total_steps = 400"),
+    );
+    let e = ok(&photonav(&[
+        "ablate",
+        "--grid",
+        s(&longer),
+        "--out",
+        s(&out),
+        "--jobs",
+        "2",
+        "--quiet",
+    ]));
+    assert!(e.contains("0 finished, 4 to run"), "{e}");
+    for r in RUNS {
+        let m = read(&out.join(r).join("metrics.csv"));
+        assert!(m.lines().last().unwrap().starts_with("4,400,"), "{r}: {m}");
+        assert!(read(&out.join(r).join("config.toml")).contains("total_steps = 400\n"));
+    }
+    // …while changing anything else under a started run is refused, naming the key.
+    let e = fails(&photonav(&[
+        "ablate",
+        "--grid",
+        s(&write_grid(
+            dir.path(),
+            &TINY
+                .replace("total_steps = 300", "total_steps = 400")
+                .replace("actor_h1 = 16", "actor_h1 = 12"),
+        )),
+        "--out",
+        s(&out),
+        "--quiet",
+    ]));
     assert!(e.contains("h16-T1/seed-0") && e.contains("actor_h1"), "{e}");
 }
 
@@ -145,15 +273,31 @@ fn one_failing_run_does_not_stop_the_others() {
     std::fs::write(&bad, "[world]\nwidth = \"wide\"\n").unwrap();
     let text = TINY.replace("seeds = [0, 1]", "seeds = [0]").replace(
         "[[setting]]\nname = \"h8-T2\"",
-        &format!("[[setting]]\nname = \"broken\"\nscenario = {:?}\n[[setting]]\nname = \"h8-T2\"", s(&bad)),
+        &format!(
+            "[[setting]]\nname = \"broken\"\nscenario = {:?}\n[[setting]]\nname = \"h8-T2\"",
+            s(&bad)
+        ),
     );
     let grid = write_grid(dir.path(), &text);
     let out = dir.path().join("abl");
-    let e = fails(&photonav(&["ablate", "--grid", s(&grid), "--out", s(&out), "--quiet"]));
-    assert!(e.contains("1 runs failed") && e.contains("broken/seed-0") && e.contains("train.log"), "{e}");
+    let e = fails(&photonav(&[
+        "ablate",
+        "--grid",
+        s(&grid),
+        "--out",
+        s(&out),
+        "--quiet",
+    ]));
+    assert!(
+        e.contains("1 runs failed") && e.contains("broken/seed-0") && e.contains("train.log"),
+        "{e}"
+    );
     assert!(read(&out.join("broken/seed-0/train.log")).contains("broken-scenario.toml"));
     let rows = csv(&out.join("ablation.csv"));
-    let finished: Vec<(&str, &str)> = rows.iter().map(|r| (r["setting"].as_str(), r["seeds_finished"].as_str())).collect();
+    let finished: Vec<(&str, &str)> = rows
+        .iter()
+        .map(|r| (r["setting"].as_str(), r["seeds_finished"].as_str()))
+        .collect();
     assert_eq!(finished, [("h16-T1", "1"), ("broken", "0"), ("h8-T2", "1")]);
 }
 
@@ -164,13 +308,27 @@ fn collect_aggregates_last_20_percent_by_hand() {
     let grid = write_grid(dir.path(), TINY);
     let out = dir.path().join("abl");
     // --emit-slurm expands and writes configs and plan.json without training.
-    ok(&photonav(&["ablate", "--grid", s(&grid), "--out", s(&out), "--emit-slurm", s(&dir.path().join("slurm"))]));
+    ok(&photonav(&[
+        "ablate",
+        "--grid",
+        s(&grid),
+        "--out",
+        s(&out),
+        "--emit-slurm",
+        s(&dir.path().join("slurm")),
+    ]));
     let finish = |run: &str, success: &[f64], reward: &[f64]| {
         let d = out.join(run);
         let n = success.len();
         let mut m = String::from("epoch,env_steps,avg_reward,success_rate\n");
         for k in 0..n {
-            m += &format!("{},{},{},{}\n", k + 1, 300 * (k + 1) / n, reward[k], success[k]);
+            m += &format!(
+                "{},{},{},{}\n",
+                k + 1,
+                300 * (k + 1) / n,
+                reward[k],
+                success[k]
+            );
         }
         std::fs::write(d.join("metrics.csv"), m).unwrap();
         std::fs::write(d.join("checkpoint.safetensors"), "x").unwrap();
@@ -178,16 +336,34 @@ fn collect_aggregates_last_20_percent_by_hand() {
     };
     // Seed 0: 10 epochs, tail 2 → success [0.4, 0.6], reward [10, 20]: means 0.5, 15.
     // Seed 1: 5 epochs, tail 1 → success [0.2], reward [40]: means 0.2, 40.
-    finish("h16-T1/seed-0", &[0.9, 0.9, 0.9, 0.9, 0.9, 0.9, 0.9, 0.9, 0.4, 0.6], &[-99.0, -99.0, -99.0, -99.0, -99.0, -99.0, -99.0, -99.0, 10.0, 20.0]);
-    finish("h16-T1/seed-1", &[1.0, 1.0, 1.0, 1.0, 0.2], &[0.0, 0.0, 0.0, 0.0, 40.0]);
+    finish(
+        "h16-T1/seed-0",
+        &[0.9, 0.9, 0.9, 0.9, 0.9, 0.9, 0.9, 0.9, 0.4, 0.6],
+        &[
+            -99.0, -99.0, -99.0, -99.0, -99.0, -99.0, -99.0, -99.0, 10.0, 20.0,
+        ],
+    );
+    finish(
+        "h16-T1/seed-1",
+        &[1.0, 1.0, 1.0, 1.0, 0.2],
+        &[0.0, 0.0, 0.0, 0.0, 40.0],
+    );
     // h8-T2: seed 0 got one epoch of three (no summary), seed 1 nothing.
     let d = out.join("h8-T2/seed-0");
-    std::fs::write(d.join("metrics.csv"), "epoch,env_steps,avg_reward,success_rate\n1,100,5,1\n").unwrap();
+    std::fs::write(
+        d.join("metrics.csv"),
+        "epoch,env_steps,avg_reward,success_rate\n1,100,5,1\n",
+    )
+    .unwrap();
     std::fs::write(d.join("checkpoint.safetensors"), "x").unwrap();
 
     ok(&photonav(&["ablate", "collect", s(&out)]));
     let rows = csv(&out.join("ablation.csv"));
-    let get = |r: usize, k: &str| -> f64 { rows[r][k].parse().unwrap_or_else(|_| panic!("{k}: {:?}", rows[r][k])) };
+    let get = |r: usize, k: &str| -> f64 {
+        rows[r][k]
+            .parse()
+            .unwrap_or_else(|_| panic!("{k}: {:?}", rows[r][k]))
+    };
     let close = |a: f64, b: f64| (a - b).abs() < 1e-9;
     // Success: mean of means 0.35; pooled [0.4, 0.6, 0.2] → std 0.2; seeds [0.5, 0.2] → √0.045.
     assert!(close(get(0, "success_mean"), 0.35));
@@ -198,12 +374,27 @@ fn collect_aggregates_last_20_percent_by_hand() {
     assert!(close(get(0, "reward_mean"), 27.5));
     assert!(close(get(0, "reward_pooled_std"), (700.0f64 / 3.0).sqrt()));
     assert!(close(get(0, "reward_seed_std"), (312.5f64).sqrt()));
-    assert_eq!((rows[0]["seeds_finished"].as_str(), rows[0]["tail_epochs"].as_str()), ("2", "3"));
-    assert_eq!((rows[1]["seeds_finished"].as_str(), rows[1]["reward_mean"].as_str()), ("0", ""));
+    assert_eq!(
+        (
+            rows[0]["seeds_finished"].as_str(),
+            rows[0]["tail_epochs"].as_str()
+        ),
+        ("2", "3")
+    );
+    assert_eq!(
+        (
+            rows[1]["seeds_finished"].as_str(),
+            rows[1]["reward_mean"].as_str()
+        ),
+        ("0", "")
+    );
     let md = read(&out.join("ablation.md"));
     assert!(md.contains("35.0% ± 20.0% (seeds ± 21.2%)"), "{md}");
     assert!(md.contains("27.50 ± 15.28 (seeds ± 17.68)"), "{md}");
-    assert!(md.contains("`h8-T2/seed-0`: started: 100 of 300 steps"), "{md}");
+    assert!(
+        md.contains("`h8-T2/seed-0`: started: 100 of 300 steps"),
+        "{md}"
+    );
     assert!(md.contains("`h8-T2/seed-1`: not started"), "{md}");
     let seeds = read(&out.join("ablation-seeds.csv"));
     assert!(seeds.contains("\nh16-T1,0,10,2,300,0,15,"), "{seeds}");
@@ -217,8 +408,20 @@ fn slurm_script_and_manifest_lines_run_here() {
     let out = dir.path().join("abl");
     let slurm = dir.path().join("slurm");
     let emit = [
-        "ablate", "--grid", s(&grid), "--out", s(&out), "--emit-slurm", s(&slurm), "--slurm-time", "00:20:00",
-        "--slurm-mem", "2G", "--slurm-partition", "debug", "--sbatch-option=--account=lab",
+        "ablate",
+        "--grid",
+        s(&grid),
+        "--out",
+        s(&out),
+        "--emit-slurm",
+        s(&slurm),
+        "--slurm-time",
+        "00:20:00",
+        "--slurm-mem",
+        "2G",
+        "--slurm-partition",
+        "debug",
+        "--sbatch-option=--account=lab",
     ];
     ok(&photonav(&emit));
     let manifest = read(&slurm.join("manifest.txt"));
@@ -226,12 +429,23 @@ fn slurm_script_and_manifest_lines_run_here() {
     assert_eq!(lines.len(), 4);
     for (l, r) in lines.iter().zip(RUNS) {
         let d = out.join(r);
-        assert_eq!(*l, format!("photonav train --config {}/config.toml --out {} --quiet", d.display(), d.display()));
+        assert_eq!(
+            *l,
+            format!(
+                "photonav train --config {}/config.toml --out {} --quiet",
+                d.display(),
+                d.display()
+            )
+        );
         assert!(d.join("config.toml").is_file());
     }
     let script = read(&slurm.join("ablation.sbatch"));
     let directive = |k: &str| -> String {
-        script.lines().find_map(|l| l.strip_prefix(&format!("#SBATCH --{k}="))).unwrap_or_else(|| panic!("{k}: {script}")).to_string()
+        script
+            .lines()
+            .find_map(|l| l.strip_prefix(&format!("#SBATCH --{k}=")))
+            .unwrap_or_else(|| panic!("{k}: {script}"))
+            .to_string()
     };
     assert_eq!(directive("array"), format!("0-{}", lines.len() - 1));
     assert_eq!(directive("time"), "00:20:00");
@@ -244,10 +458,24 @@ fn slurm_script_and_manifest_lines_run_here() {
 
     // Lines 1 and 2 as they stand, with `photonav` on PATH.
     let bin = Path::new(EXE).parent().unwrap();
-    let path = format!("{}:{}", bin.display(), std::env::var("PATH").unwrap_or_default());
+    let path = format!(
+        "{}:{}",
+        bin.display(),
+        std::env::var("PATH").unwrap_or_default()
+    );
     for l in &lines[..2] {
-        let o = Command::new("bash").arg("-c").arg(l).env("PATH", &path).current_dir(ROOT).output().unwrap();
-        assert!(o.status.success(), "{l}: {}", String::from_utf8_lossy(&o.stderr));
+        let o = Command::new("bash")
+            .arg("-c")
+            .arg(l)
+            .env("PATH", &path)
+            .current_dir(ROOT)
+            .output()
+            .unwrap();
+        assert!(
+            o.status.success(),
+            "{l}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
     }
     // Emitting again lists only the two unfinished runs; the script runs them as tasks 0, 1.
     ok(&photonav(&emit));
@@ -263,14 +491,28 @@ fn slurm_script_and_manifest_lines_run_here() {
             .current_dir(dir.path())
             .output()
             .unwrap();
-        assert!(o.status.success(), "task {task}: {}", String::from_utf8_lossy(&o.stderr));
+        assert!(
+            o.status.success(),
+            "task {task}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
     }
     // Past the end of the manifest: a clear failure.
-    let o = Command::new("bash").arg(slurm.join("ablation.sbatch")).env("SLURM_ARRAY_TASK_ID", "2").env("PHOTONAV", EXE).output().unwrap();
-    assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("no manifest line 3"));
+    let o = Command::new("bash")
+        .arg(slurm.join("ablation.sbatch"))
+        .env("SLURM_ARRAY_TASK_ID", "2")
+        .env("PHOTONAV", EXE)
+        .output()
+        .unwrap();
+    assert!(
+        !o.status.success() && String::from_utf8_lossy(&o.stderr).contains("no manifest line 3")
+    );
 
     let e = ok(&photonav(&["ablate", "collect", s(&out)]));
-    assert!(e.contains("4 finished runs aggregated (0 unfinished)"), "{e}");
+    assert!(
+        e.contains("4 finished runs aggregated (0 unfinished)"),
+        "{e}"
+    );
     let e = ok(&photonav(&emit));
     assert!(e.contains("every run is finished"), "{e}");
     assert_eq!(read(&slurm.join("manifest.txt")), "");
@@ -281,14 +523,35 @@ fn bad_grids_and_folders_are_clear_errors() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("abl");
     for (text, needles) in [
-        (TINY.replace("actor_h2 = 16", "actor_h3 = 16"), vec!["grid.toml", "`h16-T1`", "actor_h3"]),
-        (TINY.replace("snn_steps = 2", "snn_steps = 0"), vec!["grid.toml", "`h8-T2`", "snn_steps", "at least 1"]),
-        (TINY.replace("snn_steps = 2", "snn_steps = -2"), vec!["`h8-T2`", "key `snn_steps`"]),
-        (TINY.replace("threads = 1", "threads = 1\nbogus = 3"), vec!["[overrides]", "bogus"]),
-        (TINY.replace("seeds = [0, 1]", "seeds = [0, 1]\nsettings = 2"), vec!["unknown key `settings`"]),
+        (
+            TINY.replace("actor_h2 = 16", "actor_h3 = 16"),
+            vec!["grid.toml", "`h16-T1`", "actor_h3"],
+        ),
+        (
+            TINY.replace("snn_steps = 2", "snn_steps = 0"),
+            vec!["grid.toml", "`h8-T2`", "snn_steps", "at least 1"],
+        ),
+        (
+            TINY.replace("snn_steps = 2", "snn_steps = -2"),
+            vec!["`h8-T2`", "key `snn_steps`"],
+        ),
+        (
+            TINY.replace("threads = 1", "threads = 1\nbogus = 3"),
+            vec!["[overrides]", "bogus"],
+        ),
+        (
+            TINY.replace("seeds = [0, 1]", "seeds = [0, 1]\nsettings = 2"),
+            vec!["unknown key `settings`"],
+        ),
         ("seeds = [0]\n".to_string(), vec!["grid.toml", "empty grid"]),
-        (TINY.replace("seeds = [0, 1]", "seeds = []"), vec!["seeds", "non-empty"]),
-        (TINY.replace("scenarios/empty.toml", "scenarios/none.toml"), vec!["`h16-T1`", "scenarios/none.toml", "not found"]),
+        (
+            TINY.replace("seeds = [0, 1]", "seeds = []"),
+            vec!["seeds", "non-empty"],
+        ),
+        (
+            TINY.replace("scenarios/empty.toml", "scenarios/none.toml"),
+            vec!["`h16-T1`", "scenarios/none.toml", "not found"],
+        ),
     ] {
         let g = write_grid(dir.path(), &text);
         let e = fails(&photonav(&["ablate", "--grid", s(&g), "--out", s(&out)]));
@@ -296,12 +559,29 @@ fn bad_grids_and_folders_are_clear_errors() {
             assert!(e.contains(n), "{text}\n→ {e}");
         }
     }
-    let e = fails(&photonav(&["ablate", "--grid", s(&dir.path().join("missing.toml")), "--out", s(&out)]));
+    let e = fails(&photonav(&[
+        "ablate",
+        "--grid",
+        s(&dir.path().join("missing.toml")),
+        "--out",
+        s(&out),
+    ]));
     assert!(e.contains("missing.toml"), "{e}");
     let e = fails(&photonav(&["ablate", "collect", s(dir.path())]));
-    assert!(e.contains("not an ablation folder") && e.contains("plan.json"), "{e}");
+    assert!(
+        e.contains("not an ablation folder") && e.contains("plan.json"),
+        "{e}"
+    );
     let g = write_grid(dir.path(), TINY);
-    let e = fails(&photonav(&["ablate", "--grid", s(&g), "--out", s(&out), "--jobs", "0"]));
+    let e = fails(&photonav(&[
+        "ablate",
+        "--grid",
+        s(&g),
+        "--out",
+        s(&out),
+        "--jobs",
+        "0",
+    ]));
     assert!(e.contains("--jobs"), "{e}");
     let e = fails(&photonav(&["ablate", "--grid", s(&g)]));
     assert!(e.contains("usage"), "{e}");

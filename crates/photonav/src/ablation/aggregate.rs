@@ -81,8 +81,7 @@ impl SeedResult {
     }
     /// Last-fraction (mean, std) of the success rate.
     pub fn success(&self) -> (f64, f64) {
-        tail_mean_std(&self.column(|r| r.success_rate), self.fraction)
-            .unwrap_or((f64::NAN, 0.0))
+        tail_mean_std(&self.column(|r| r.success_rate), self.fraction).unwrap_or((f64::NAN, 0.0))
     }
     /// Wall-clock seconds of the run.
     pub fn wall_s(&self) -> f64 {
@@ -198,8 +197,23 @@ pub fn collect(out: &Path) -> Result<Report> {
     })
 }
 
+/// `42 s`, `12.5 min` or `3.2 h`.
+fn duration(secs: f64) -> String {
+    if secs < 120.0 {
+        format!("{secs:.0} s")
+    } else if secs < 7200.0 {
+        format!("{:.1} min", secs / 60.0)
+    } else {
+        format!("{:.1} h", secs / 3600.0)
+    }
+}
+
 fn num(x: f64) -> String {
-    if x.is_finite() { format!("{x}") } else { String::new() }
+    if x.is_finite() {
+        format!("{x}")
+    } else {
+        String::new()
+    }
 }
 
 fn pm(mean: f64, std: f64, percent: bool) -> String {
@@ -238,7 +252,12 @@ impl Report {
                 Some(x) => [x.mean, x.pooled_std, x.seed_std],
             };
             let p = r.setting.paper.as_ref().map_or([f64::NAN; 4], |p| {
-                [p.avg_reward, p.avg_reward_std, p.success_rate, p.success_rate_std]
+                [
+                    p.avg_reward,
+                    p.avg_reward_std,
+                    p.success_rate,
+                    p.success_rate_std,
+                ]
             });
             let tail: usize = r
                 .seeds
@@ -312,11 +331,11 @@ impl Report {
         let _ = writeln!(s, "# Ablation: {}\n", out.display());
         let _ = writeln!(
             s,
-            "Grid `{}`, seeds {:?}: {finished} of {total} runs finished, {:.1} h of training \
-             wall time in all (summed over runs).\n",
+            "Grid `{}`, seeds {:?}: {finished} of {total} runs finished, {} of training wall \
+             time in all (summed over the finished runs).\n",
             self.plan.grid,
             self.plan.seeds,
-            wall / 3600.0
+            duration(wall)
         );
         let _ = writeln!(
             s,
@@ -361,7 +380,10 @@ impl Report {
                 "Note: the runs' `summary_fraction` differs between runs; each seed uses its own.\n"
             );
         }
-        let _ = writeln!(s, "![Curves per setting, mean ± std across seeds]({FIGURE_STEM}.png)\n");
+        let _ = writeln!(
+            s,
+            "![Curves per setting, mean ± std across seeds]({FIGURE_STEM}.png)\n"
+        );
         let _ = writeln!(s, "## Per seed\n");
         let _ = writeln!(
             s,
@@ -432,6 +454,9 @@ mod tests {
         assert_eq!((one.mean, one.seed_std), (2.0, 0.0));
         assert!(close(one.pooled_std, 2f64.sqrt()));
         assert_eq!(stat(&[], 0.2), None);
-        assert_eq!((tail_len(10, 0.2), tail_len(7, 0.2), tail_len(1, 0.2)), (2, 2, 1));
+        assert_eq!(
+            (tail_len(10, 0.2), tail_len(7, 0.2), tail_len(1, 0.2)),
+            (2, 2, 1)
+        );
     }
 }

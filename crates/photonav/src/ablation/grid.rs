@@ -106,18 +106,15 @@ pub fn parse(text: &str, path: &Path) -> Result<Grid> {
     let file = path.display();
     let doc: toml::Table = toml::from_str(text).map_err(|e| anyhow!("grid {file}: {e}"))?;
     if let Some(k) = doc.keys().find(|k| !TOP_KEYS.contains(&k.as_str())) {
-        bail!(
-            "grid {file}: unknown key `{k}` (allowed: base, seeds, [overrides], [[setting]])"
-        );
+        bail!("grid {file}: unknown key `{k}` (allowed: base, seeds, [overrides], [[setting]])");
     }
 
     let base_cfg = match doc.get("base") {
         None => TrainConfig::default(),
         Some(toml::Value::String(b)) => {
             let base = path.parent().unwrap_or(Path::new("")).join(b);
-            let text = std::fs::read_to_string(&base).with_context(|| {
-                format!("grid {file}: `base`: cannot read {}", base.display())
-            })?;
+            let text = std::fs::read_to_string(&base)
+                .with_context(|| format!("grid {file}: `base`: cannot read {}", base.display()))?;
             TrainConfig::from_toml_str(&text)
                 .map_err(|e| anyhow!("grid {file}: base {}: {e}", base.display()))?
         }
@@ -149,7 +146,10 @@ pub fn parse(text: &str, path: &Path) -> Result<Grid> {
     let mut settings: Vec<Setting> = Vec::new();
     for (i, item) in list.iter().enumerate() {
         let toml::Value::Table(t) = item else {
-            bail!("grid {file}: setting #{}: must be a table ([[setting]])", i + 1);
+            bail!(
+                "grid {file}: setting #{}: must be a table ([[setting]])",
+                i + 1
+            );
         };
         let s = parse_setting(t, &common)
             .map_err(|e| anyhow!("grid {file}: setting #{} {e}", i + 1))?;
@@ -170,7 +170,8 @@ pub fn parse(text: &str, path: &Path) -> Result<Grid> {
 }
 
 fn parse_seeds(v: Option<&toml::Value>) -> Result<Vec<u64>> {
-    const HINT: &str = "`seeds` must be a non-empty list of distinct integers ≥ 0, e.g. seeds = [0, 1, 2]";
+    const HINT: &str =
+        "`seeds` must be a non-empty list of distinct integers ≥ 0, e.g. seeds = [0, 1, 2]";
     let Some(toml::Value::Array(a)) = v else {
         bail!("{HINT}");
     };
@@ -313,7 +314,10 @@ mod tests {
         )
         .unwrap();
         let runs = g.expand(Path::new("OUT"));
-        let ids: Vec<_> = runs.iter().map(|r| (r.dir.clone(), r.config.seed)).collect();
+        let ids: Vec<_> = runs
+            .iter()
+            .map(|r| (r.dir.clone(), r.config.seed))
+            .collect();
         assert_eq!(
             ids,
             [
@@ -326,10 +330,16 @@ mod tests {
         // Setting beats overrides, overrides beat the base (default.toml: lr 1e-4).
         assert_eq!(runs[0].config.actor_h1, 32);
         assert_eq!(runs[2].config.actor_h1, 64);
-        assert_eq!((runs[2].config.snn_steps, runs[2].config.constrained), (4, false));
+        assert_eq!(
+            (runs[2].config.snn_steps, runs[2].config.constrained),
+            (4, false)
+        );
         assert!(runs.iter().all(|r| r.config.total_steps == 1000));
         assert!(runs.iter().all(|r| r.config.actor_lr == 1e-4));
-        assert_eq!(g.settings[1].changes, ["constrained = false", "snn_steps = 4"]);
+        assert_eq!(
+            g.settings[1].changes,
+            ["constrained = false", "snn_steps = 4"]
+        );
         assert_eq!(g.settings[1].paper.as_ref().unwrap().success_rate, 0.5);
         assert!(g.settings[0].paper.is_none());
     }
@@ -338,24 +348,75 @@ mod tests {
     fn bad_grids_name_file_setting_and_key() {
         let head = "seeds = [0]\n";
         for (text, needles) in [
-            ("seeds = [0]\n".to_string(), vec!["test-grid.toml", "empty grid"]),
+            (
+                "seeds = [0]\n".to_string(),
+                vec!["test-grid.toml", "empty grid"],
+            ),
             (format!("{head}setting = []\n"), vec!["empty grid"]),
-            ("[[setting]]\nname = \"a\"\n".into(), vec!["seeds", "non-empty"]),
-            ("seeds = []\n[[setting]]\nname = \"a\"\n".into(), vec!["seeds"]),
-            ("seeds = [0, 0]\n[[setting]]\nname = \"a\"\n".into(), vec!["distinct"]),
-            ("seeds = [-1]\n[[setting]]\nname = \"a\"\n".into(), vec!["≥ 0"]),
-            (format!("{head}sedes = 1\n"), vec!["unknown key `sedes`", "allowed"]),
-            (format!("{head}[[setting]]\nname = \"a\"\nactor_h3 = 1\n"), vec!["`a`", "actor_h3"]),
-            (format!("{head}[[setting]]\nname = \"a\"\nactor_h1 = 0\n"), vec!["`a`", "actor_h1", "at least 1"]),
-            (format!("{head}[[setting]]\nname = \"a\"\nactor_h1 = \"big\"\n"), vec!["`a`", "key `actor_h1`"]),
-            (format!("{head}[[setting]]\nname = \"a\"\nseed = 4\n"), vec!["`a`", "seed"]),
-            (format!("{head}[[setting]]\nactor_h1 = 8\n"), vec!["setting #1", "no `name`"]),
-            (format!("{head}[[setting]]\nname = \"a/b\"\n"), vec!["`name`"]),
-            (format!("{head}[[setting]]\nname = \"a\"\n[[setting]]\nname = \"a\"\n"), vec!["setting #2", "twice"]),
-            (format!("{head}[overrides]\nbatch_sise = 3\n[[setting]]\nname = \"a\"\n"), vec!["[overrides]", "batch_sise"]),
-            (format!("{head}[[setting]]\nname = \"a\"\nsurrogate = \"relu\"\n"), vec!["`a`", "surrogate", "arctan"]),
-            (format!("{head}[[setting]]\nname = \"a\"\npaper = {{ avg_reward = 1.0 }}\n"), vec!["`a`", "paper"]),
-            (format!("base = \"nope.toml\"\n{head}[[setting]]\nname = \"a\"\n"), vec!["base", "nope.toml"]),
+            (
+                "[[setting]]\nname = \"a\"\n".into(),
+                vec!["seeds", "non-empty"],
+            ),
+            (
+                "seeds = []\n[[setting]]\nname = \"a\"\n".into(),
+                vec!["seeds"],
+            ),
+            (
+                "seeds = [0, 0]\n[[setting]]\nname = \"a\"\n".into(),
+                vec!["distinct"],
+            ),
+            (
+                "seeds = [-1]\n[[setting]]\nname = \"a\"\n".into(),
+                vec!["≥ 0"],
+            ),
+            (
+                format!("{head}sedes = 1\n"),
+                vec!["unknown key `sedes`", "allowed"],
+            ),
+            (
+                format!("{head}[[setting]]\nname = \"a\"\nactor_h3 = 1\n"),
+                vec!["`a`", "actor_h3"],
+            ),
+            (
+                format!("{head}[[setting]]\nname = \"a\"\nactor_h1 = 0\n"),
+                vec!["`a`", "actor_h1", "at least 1"],
+            ),
+            (
+                format!("{head}[[setting]]\nname = \"a\"\nactor_h1 = \"big\"\n"),
+                vec!["`a`", "key `actor_h1`"],
+            ),
+            (
+                format!("{head}[[setting]]\nname = \"a\"\nseed = 4\n"),
+                vec!["`a`", "seed"],
+            ),
+            (
+                format!("{head}[[setting]]\nactor_h1 = 8\n"),
+                vec!["setting #1", "no `name`"],
+            ),
+            (
+                format!("{head}[[setting]]\nname = \"a/b\"\n"),
+                vec!["`name`"],
+            ),
+            (
+                format!("{head}[[setting]]\nname = \"a\"\n[[setting]]\nname = \"a\"\n"),
+                vec!["setting #2", "twice"],
+            ),
+            (
+                format!("{head}[overrides]\nbatch_sise = 3\n[[setting]]\nname = \"a\"\n"),
+                vec!["[overrides]", "batch_sise"],
+            ),
+            (
+                format!("{head}[[setting]]\nname = \"a\"\nsurrogate = \"relu\"\n"),
+                vec!["`a`", "surrogate", "arctan"],
+            ),
+            (
+                format!("{head}[[setting]]\nname = \"a\"\npaper = {{ avg_reward = 1.0 }}\n"),
+                vec!["`a`", "paper"],
+            ),
+            (
+                format!("base = \"nope.toml\"\n{head}[[setting]]\nname = \"a\"\n"),
+                vec!["base", "nope.toml"],
+            ),
             ("seeds = [0\n".into(), vec!["test-grid.toml"]),
         ] {
             let e = format!("{:#}", grid(&text).unwrap_err());

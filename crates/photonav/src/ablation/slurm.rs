@@ -49,7 +49,10 @@ pub fn manifest_line(job: &Job) -> Result<String> {
             bail!("{}: the path is not valid UTF-8", job.dir.display());
         };
         if a.contains('\n') {
-            bail!("{}: a path with a line break cannot go into a manifest", job.dir.display());
+            bail!(
+                "{}: a path with a line break cannot go into a manifest",
+                job.dir.display()
+            );
         }
         words.push(shell_quote(a));
     }
@@ -83,7 +86,11 @@ pub fn script(
         s,
         "# Written by `photonav ablate --emit-slurm`: array task i runs line i+1 of {MANIFEST_FILE}."
     );
-    let _ = writeln!(s, "# Submit with: sbatch {}", q(&slurm_dir.join(SCRIPT_FILE)));
+    let _ = writeln!(
+        s,
+        "# Submit with: sbatch {}",
+        q(&slurm_dir.join(SCRIPT_FILE))
+    );
     let _ = writeln!(s, "#SBATCH --job-name=photonav-ablate");
     let limit = res.max_running.map(|k| format!("%{k}")).unwrap_or_default();
     let _ = writeln!(s, "#SBATCH --array=0-{}{limit}", tasks.max(1) - 1);
@@ -169,7 +176,13 @@ mod tests {
             max_running: Some(3),
             extra: vec!["--account=lab".into()],
         };
-        let s = script(&res, 5, Path::new("/w"), Path::new("/w/slurm"), Path::new("/bin/photonav"));
+        let s = script(
+            &res,
+            5,
+            Path::new("/w"),
+            Path::new("/w/slurm"),
+            Path::new("/bin/photonav"),
+        );
         for line in [
             "#SBATCH --array=0-4%3",
             "#SBATCH --time=01:00:00",

@@ -68,7 +68,9 @@ pub fn run(args: &AblateArgs) -> Result<()> {
         return collect(out);
     }
     let (Some(grid_path), Some(out)) = (&args.grid, &args.out) else {
-        bail!("usage: photonav ablate --grid FILE.toml --out runs/NAME [--jobs N | --emit-slurm DIR], or photonav ablate collect runs/NAME");
+        bail!(
+            "usage: photonav ablate --grid FILE.toml --out runs/NAME [--jobs N | --emit-slurm DIR], or photonav ablate collect runs/NAME"
+        );
     };
     if args.jobs == 0 {
         bail!("--jobs 0: must be at least 1");

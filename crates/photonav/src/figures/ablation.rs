@@ -42,7 +42,9 @@ const COLORS: [RGBColor; 8] = [
 fn range(vals: impl Iterator<Item = f64>, fallback: (f64, f64)) -> (f64, f64) {
     let (lo, hi) = vals
         .filter(|v| v.is_finite())
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+            (a.min(v), b.max(v))
+        });
     if lo.is_finite() && hi > lo {
         let pad = 0.05 * (hi - lo);
         (lo - pad, hi + pad)
@@ -50,6 +52,15 @@ fn range(vals: impl Iterator<Item = f64>, fallback: (f64, f64)) -> (f64, f64) {
         (lo - 1.0, lo + 1.0)
     } else {
         fallback
+    }
+}
+
+/// `50k`-style step counts (plain below 10 000).
+fn steps_label(v: f64) -> String {
+    if v.abs() >= 1e4 {
+        format!("{}k", (v / 1e3).round())
+    } else {
+        format!("{v:.0}")
     }
 }
 
@@ -68,7 +79,10 @@ impl Figure for AblationFigure {
         if self.settings.is_empty() {
             return Ok(());
         }
-        let x = range(self.settings.iter().flat_map(|c| c.steps.iter().copied()), (0.0, 1.0));
+        let x = range(
+            self.settings.iter().flat_map(|c| c.steps.iter().copied()),
+            (0.0, 1.0),
+        );
         let x = (x.0.max(0.0), x.1);
         let band = |c: &Curves| -> Vec<f64> {
             c.reward.iter().flat_map(|&(m, s)| [m - s, m + s]).collect()
@@ -94,6 +108,8 @@ impl Figure for AblationFigure {
                 let mut mesh = chart.configure_mesh();
                 mesh.label_style(("sans-serif", 12))
                     .axis_desc_style(("sans-serif", 14))
+                    .x_label_formatter(&|v| steps_label(*v))
+                    .y_label_formatter(&|v| format!("{v:.0}"))
                     .y_desc(y_desc)
                     .light_line_style(WHITE.mix(0.0));
                 if last {
@@ -111,7 +127,10 @@ impl Figure for AblationFigure {
                 let mut poly = pts(1.0);
                 poly.extend(pts(-1.0).into_iter().rev());
                 if poly.len() >= 3 {
-                    chart.draw_series(std::iter::once(Polygon::new(poly, color.mix(0.2).filled())))?;
+                    chart.draw_series(std::iter::once(Polygon::new(
+                        poly,
+                        color.mix(0.2).filled(),
+                    )))?;
                 }
                 chart.draw_series(LineSeries::new(pts(0.0), color.stroke_width(2)))?;
             }
