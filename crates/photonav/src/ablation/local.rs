@@ -6,8 +6,8 @@ use indicatif::{ProgressBar, ProgressStyle};
 use std::io::Write;
 use std::path::Path;
 use std::process::{Command, Stdio};
+use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
-use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
 /// How a job ended.
@@ -45,7 +45,7 @@ pub fn execute(
     bar.enable_steady_tick(std::time::Duration::from_millis(500));
     let next = AtomicUsize::new(0);
     let outcomes = Mutex::new(vec![Outcome::NotStarted; jobs.len()]);
-    let running: Arc<Mutex<Vec<String>>> = Arc::default();
+    let running: Mutex<Vec<String>> = Mutex::default();
     let say = |line: String| {
         if quiet {
             eprintln!("{line}");
