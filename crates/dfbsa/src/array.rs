@@ -179,6 +179,15 @@ impl LaserArray {
         &self.channels
     }
 
+    /// The same calibrated devices (spread included) with the run-time noise streams
+    /// (injection, Langevin, detector) drawn from `seed` instead: successive independent
+    /// runs, e.g. one per control step, then see fresh noise without recalibrating.
+    pub fn with_run_seed(&self, seed: u64) -> LaserArray {
+        let mut a = self.clone();
+        a.config.noise.seed = seed;
+        a
+    }
+
     /// Runs channel `c` on its input sequence `u` (one value per sample), recording a
     /// trace as asked.
     pub fn run_channel(&self, c: usize, u: &[f64], record: Record) -> Result<ChannelOutput> {

@@ -36,6 +36,8 @@ enum Command {
     Eval(cmd::eval::EvalArgs),
     /// Run the Actor on recorded observations: action and layer-2 currents/spikes per row.
     Act(cmd::act::ActArgs),
+    /// Co-inference: the Actor's layer 2 on the simulated DFB-SA laser array; sweep, export, score.
+    Coinfer(cmd::coinfer::CoinferArgs),
 }
 
 fn main() {
@@ -49,6 +51,7 @@ fn main() {
         Some(Command::Act(a)) => cmd::act::run(&a),
         Some(Command::Train(a)) => cmd::train::run(&a),
         Some(Command::Eval(a)) => cmd::eval::run(&a),
+        Some(Command::Coinfer(a)) => cmd::coinfer::run(&a),
         None => cmd::demo::run(),
     };
     if let Err(e) = result {

@@ -257,6 +257,55 @@ impl SpikingActor {
         }
     }
 
+    /// The action with layer 2's spikes produced outside the network (the laser array in
+    /// co-inference): software computes the layer-2 currents `u = fc2(s1)`, `layer2` turns
+    /// them (`h2` values) into spikes (`h2` values, 0 or 1), software does `fc3` and the
+    /// decode. `layer2` is called once per time step; it replaces the LIF of layer 2, so for
+    /// T > 1 it sees each step's current with no membrane carried between steps (a laser
+    /// relaxes between samples). With T = 1 and `layer2 = |u| u > V_th` this equals
+    /// [`SpikingActor::act`]. The taps hold the currents and the spikes `layer2` returned.
+    ///
+    /// # Panics
+    /// If `layer2` returns a vector whose length is not `h2`.
+    pub fn act_with_layer2(
+        &self,
+        obs: &[f32],
+        mut layer2: impl FnMut(&[f32]) -> Vec<f32>,
+    ) -> ActorTaps {
+        let cfg = &self.config;
+        let t = cfg.steps;
+        let mut x = vec![0.0; cfg.encoding.input_dim()];
+        encode(obs, 1, &cfg.input_scale, cfg.encoding, &mut x);
+        let mut i1 = vec![0.0; cfg.h1];
+        self.fc1.forward(&x, 1, &mut i1);
+        let (mut s1, mut u1) = (vec![0.0; t * cfg.h1], vec![0.0; t * cfg.h1]);
+        self.lif1.forward(&i1, t, &mut s1, &mut u1);
+        let mut currents = Vec::with_capacity(t * cfg.h2);
+        let mut spikes = Vec::with_capacity(t * cfg.h2);
+        let (mut i2, mut o3) = (vec![0.0; cfg.h2], [0.0f32; ACTION_DIM]);
+        let mut out = [0.0f32; ACTION_DIM];
+        for s1_t in s1.chunks_exact(cfg.h1) {
+            self.fc2.forward(s1_t, 1, &mut i2);
+            let s2 = layer2(&i2);
+            assert_eq!(
+                s2.len(),
+                cfg.h2,
+                "act_with_layer2: layer2 must return h2 spikes"
+            );
+            self.fc3.forward(&s2, 1, &mut o3);
+            for (a, o) in out.iter_mut().zip(o3) {
+                *a += o;
+            }
+            currents.extend_from_slice(&i2);
+            spikes.extend(s2);
+        }
+        ActorTaps {
+            action: out.map(|a| (a / t as f32).tanh()),
+            layer2_current: currents,
+            layer2_spikes: spikes,
+        }
+    }
+
     /// Mean firing rates (spikes per neuron per step) of layers 1 and 2 in the last
     /// [`SpikingActor::forward`]. Log it: near 0 or 1 the surrogate gradient vanishes.
     pub fn firing_rates(&self) -> (f32, f32) {

@@ -273,3 +273,48 @@ fn bad_model_files_are_clear_errors() {
     let e = err(&dir.path().join("absent.safetensors"));
     assert!(e.contains("absent.safetensors"), "{e}");
 }
+
+/// The layer-2 split with a threshold "array" is the Actor itself (T = 1), and the spikes
+/// the closure returns are the ones fc3 reads.
+#[test]
+fn layer2_split_with_threshold_equals_act() {
+    let mut actor = SpikingActor::with_seed(ActorConfig::default(), 3);
+    let mut rng = ChaCha8Rng::seed_from_u64(9);
+    let obs = random_obs(&mut rng, 20);
+    for o in obs.chunks_exact(OBS_DIM) {
+        let taps = actor.act_with_taps(o);
+        let split = actor.act_with_layer2(o, |u| {
+            u.iter().map(|&x| if x > 1.0 { 1.0 } else { 0.0 }).collect()
+        });
+        assert_eq!(split, taps);
+        // Silencing layer 2 leaves fc3 nothing to read: action tanh(0) = 0.
+        let silent = actor.act_with_layer2(o, |u| vec![0.0; u.len()]);
+        assert_eq!(silent.action, [0.0, 0.0]);
+        assert_eq!(silent.layer2_current, taps.layer2_current);
+    }
+}
+
+/// With T > 1 the closure is called once per step with that step's currents.
+#[test]
+fn layer2_split_calls_once_per_step() {
+    let mut cfg = tiny_config(3);
+    cfg.input_scale = snn::encoding::default_input_scale();
+    let actor = SpikingActor::with_seed(
+        ActorConfig {
+            h1: 8,
+            h2: 4,
+            ..cfg
+        },
+        1,
+    );
+    let mut calls = 0;
+    let obs = snn::bench::sample_observation();
+    let taps = actor.act_with_layer2(&obs, |u| {
+        calls += 1;
+        assert_eq!(u.len(), 4);
+        vec![1.0; 4]
+    });
+    assert_eq!(calls, 3);
+    assert_eq!(taps.layer2_current.len(), 12);
+    assert_eq!(taps.layer2_spikes, vec![1.0; 12]);
+}

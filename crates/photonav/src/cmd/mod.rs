@@ -2,6 +2,7 @@
 
 pub mod act;
 pub mod bench;
+pub mod coinfer;
 pub mod demo;
 pub mod energy;
 pub mod eval;

@@ -3,6 +3,7 @@
 //! Every figure implements [`Figure`]; [`save`] renders it to `STEM.png` and `STEM.svg`.
 //! Text uses an embedded DejaVu Sans, so no system font configuration is needed.
 
+pub mod coinfer;
 pub mod laser;
 pub mod world;
 

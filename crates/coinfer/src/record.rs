@@ -1,0 +1,99 @@
+//! Recording a task: run the Actor deterministically and keep, per control step, the
+//! layer-2 input currents u[t][c] and the software's expected spikes.
+//!
+//! With T > 1 time steps per control step, every time step is one sample (T samples per
+//! control step, time-major), and the expected spike is the LIF's: it carries membrane
+//! between time steps, which a laser relaxing between 5 ns slots does not (see
+//! [`snn::SpikingActor::act_with_layer2`]). The default model has T = 1, where the expected
+//! spike is exactly `u > V_th`.
+
+use crate::error::Result;
+use navsim::Env;
+use snn::SpikingActor;
+
+/// A recorded task: what the laser array is fed and what it should answer.
+#[derive(Debug, Clone, Default)]
+pub struct Recording {
+    /// Layer-2 input currents, `[sample][channel]`.
+    pub inputs: Vec<Vec<f64>>,
+    /// Software spikes, `[sample][channel]`.
+    pub expected: Vec<Vec<bool>>,
+    /// Raw observations, one per control step.
+    pub observations: Vec<Vec<f32>>,
+    /// Actions taken, one per control step.
+    pub actions: Vec<[f32; 2]>,
+    /// Start pose (x, y, yaw).
+    pub start: (f64, f64, f64),
+    /// Goal (x, y).
+    pub goal: (f64, f64),
+    /// Robot positions, start included.
+    pub path: Vec<(f64, f64)>,
+    /// Samples per control step (the Actor's T).
+    pub steps_per_control: usize,
+    /// The Actor's threshold V_th.
+    pub v_th: f64,
+    /// Whether the episode reached the goal.
+    pub reached: bool,
+    /// Whether it collided.
+    pub collided: bool,
+}
+
+impl Recording {
+    /// Number of samples (rows).
+    pub fn samples(&self) -> usize {
+        self.inputs.len()
+    }
+
+    /// Number of channels (layer-2 width).
+    pub fn channels(&self) -> usize {
+        self.inputs.first().map_or(0, Vec::len)
+    }
+
+    /// Channel `c`'s input sequence.
+    pub fn channel_inputs(&self, c: usize) -> Vec<f64> {
+        self.inputs.iter().map(|r| r[c]).collect()
+    }
+}
+
+/// Runs the scenario's `[task]` episode with the Actor's deterministic action, at most
+/// `max_steps` control steps (`None`: until the episode ends), recording every sample.
+pub fn record_task(
+    actor: &mut SpikingActor,
+    env: &mut Env,
+    max_steps: Option<usize>,
+) -> Result<Recording> {
+    env.reset_task()?;
+    let p = env.pose();
+    let g = env.goal();
+    let mut rec = Recording {
+        start: (p.x, p.y, p.yaw),
+        goal: (g.x, g.y),
+        path: vec![(p.x, p.y)],
+        steps_per_control: actor.config.steps,
+        v_th: f64::from(actor.config.v_th),
+        ..Recording::default()
+    };
+    let h2 = actor.config.h2;
+    loop {
+        let obs: Vec<f32> = env.obs().iter().map(|&v| v as f32).collect();
+        let taps = actor.act_with_taps(&obs);
+        for (u, s) in taps
+            .layer2_current
+            .chunks_exact(h2)
+            .zip(taps.layer2_spikes.chunks_exact(h2))
+        {
+            rec.inputs.push(u.iter().map(|&x| f64::from(x)).collect());
+            rec.expected.push(s.iter().map(|&x| x > 0.5).collect());
+        }
+        rec.observations.push(obs);
+        rec.actions.push(taps.action);
+        let out = env.step([f64::from(taps.action[0]), f64::from(taps.action[1])]);
+        let p = env.pose();
+        rec.path.push((p.x, p.y));
+        rec.reached |= out.reached;
+        rec.collided |= out.collided;
+        if out.done() || max_steps.is_some_and(|m| rec.actions.len() >= m) {
+            return Ok(rec);
+        }
+    }
+}
