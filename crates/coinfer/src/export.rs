@@ -1,1 +1,215 @@
-//! (in progress)
+//! Lab output: the drive waveforms of a recorded task for an AWG/FPGA, the expected spikes,
+//! and (optionally) the simulated laser output in the oscilloscope layout that
+//! [`crate::traces`] reads back.
+//!
+//! Files in the export folder (all CSV with a header, written atomically):
+//! - `drive.csv`: `time_ns,ch0,…,ch{N−1}`, one row per AWG sample; each value is the drive
+//!   in units of V_th (u during a pulse, 0 between): multiply by the channel's calibrated
+//!   scale (`k_photons_per_unit` in `export.json` for the simulated device) for photons.
+//! - `expected.csv`: `sample,ch0,…`: the software's spikes (0/1), one row per slot.
+//! - `inputs.csv`: `sample,ch0,…`: the layer-2 currents u.
+//! - `export.json`: [`ExportMeta`].
+//! - `simulated_traces.csv` (when asked): `time_ns,ch0,…`: the simulated laser output
+//!   S − S_ext in photons, sampled at the scope rate.
+
+use crate::drive::CoinferArray;
+use crate::error::{Error, Result};
+use crate::record::Recording;
+use dfbsa::{PulseShape, Record};
+use serde::{Deserialize, Serialize};
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// What an export folder holds (`export.json`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ExportMeta {
+    /// Channels (lasers).
+    pub channels: usize,
+    /// Slots (samples) per channel.
+    pub samples: usize,
+    /// Slot period, ns: sample j's pulse starts at j · period_ns.
+    pub period_ns: f64,
+    /// Pulse width, ns (FWHM for Gaussian pulses).
+    pub width_ns: f64,
+    /// `rectangular` or `gaussian`.
+    pub shape: String,
+    /// Rows per ns of `drive.csv`, GS/s.
+    pub sample_rate_gsps: f64,
+    /// The Actor's threshold: a drive of V_th sits at the laser's excitation threshold.
+    pub v_th: f64,
+    /// Photons per unit drive of the simulated (nominal) device.
+    pub k_photons_per_unit: f64,
+}
+
+fn shape_name(s: PulseShape) -> &'static str {
+    match s {
+        PulseShape::Rectangular => "rectangular",
+        PulseShape::Gaussian => "gaussian",
+    }
+}
+
+/// Writes `bytes` to `path` through a temporary file and a rename.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    let name = path.display().to_string();
+    let mut tmp = path.as_os_str().to_owned();
+    tmp.push(format!(".{}.tmp", std::process::id()));
+    std::fs::write(&tmp, bytes).map_err(|e| Error::file(&name, format!("cannot write: {e}")))?;
+    std::fs::rename(&tmp, path).map_err(|e| Error::file(&name, format!("cannot rename: {e}")))
+}
+
+fn header(first: &str, channels: usize) -> String {
+    let mut h = first.to_string();
+    for c in 0..channels {
+        let _ = write!(h, ",ch{c}");
+    }
+    h.push('\n');
+    h
+}
+
+/// Compact number: integers without a fraction, others with enough digits to round-trip.
+fn num(v: f64) -> String {
+    if v == 0.0 { "0".into() } else { format!("{v}") }
+}
+
+/// Writes the export of `rec` for `array` into `dir` (created if needed), with `drive.csv`
+/// at `rate_gsps`; with `scope_rate_gsps`, also the simulated laser output.
+pub fn write_export(
+    dir: &Path,
+    rec: &Recording,
+    array: &CoinferArray,
+    rate_gsps: f64,
+    scope_rate_gsps: Option<f64>,
+) -> Result<ExportMeta> {
+    let cfg = *array.array.config();
+    for (name, r) in [
+        ("sample rate", Some(rate_gsps)),
+        ("scope rate", scope_rate_gsps),
+    ] {
+        if let Some(r) = r.filter(|r| !(r.is_finite() && *r > 0.0)) {
+            return Err(Error::Invalid(format!("{name} = {r} GS/s must be > 0")));
+        }
+    }
+    if rec.channels() != array.channels() {
+        return Err(Error::Invalid(format!(
+            "the recording has {} channels, the array {}",
+            rec.channels(),
+            array.channels()
+        )));
+    }
+    std::fs::create_dir_all(dir)
+        .map_err(|e| Error::file(&dir.display().to_string(), format!("cannot create: {e}")))?;
+    let (n, m) = (rec.channels(), rec.samples());
+    let meta = ExportMeta {
+        channels: n,
+        samples: m,
+        period_ns: cfg.period * 1e9,
+        width_ns: cfg.width * 1e9,
+        shape: shape_name(cfg.shape).into(),
+        sample_rate_gsps: rate_gsps,
+        v_th: rec.v_th,
+        k_photons_per_unit: array.array.channels()[0].k,
+    };
+
+    // Row k at k / rate ns; each row sits in one slot, so only that slot's pulse is read.
+    let rows = (m as f64 * meta.period_ns * rate_gsps).round() as usize;
+    let mut drive = header("time_ns", n);
+    for k in 0..rows {
+        let t = k as f64 / rate_gsps;
+        let j = ((t / meta.period_ns).floor() as usize).min(m - 1);
+        let env = cfg
+            .shape
+            .envelope((t - j as f64 * meta.period_ns) * 1e-9, cfg.width);
+        let _ = write!(drive, "{}", num(t));
+        for c in 0..n {
+            let _ = write!(drive, ",{}", num(rec.inputs[j][c] * env));
+        }
+        drive.push('\n');
+    }
+    write_atomic(&dir.join("drive.csv"), drive.as_bytes())?;
+
+    let table = |rows: &dyn Fn(usize, usize) -> String| {
+        let mut s = header("sample", n);
+        for j in 0..m {
+            let _ = write!(s, "{j}");
+            for c in 0..n {
+                let _ = write!(s, ",{}", rows(j, c));
+            }
+            s.push('\n');
+        }
+        s
+    };
+    let expected = table(&|j, c| u8::from(rec.expected[j][c]).to_string());
+    write_atomic(&dir.join("expected.csv"), expected.as_bytes())?;
+    let inputs = table(&|j, c| num(rec.inputs[j][c]));
+    write_atomic(&dir.join("inputs.csv"), inputs.as_bytes())?;
+
+    if let Some(scope) = scope_rate_gsps {
+        let out = array.drive_recorded(&rec.inputs, Record::Every(1e-9 / scope))?;
+        let traces = out.traces.unwrap_or_default();
+        let len = traces.iter().map(dfbsa::Trace::len).min().unwrap_or(0);
+        let outputs: Vec<Vec<f64>> = traces.iter().map(dfbsa::Trace::output).collect();
+        let mut s = header("time_ns", n);
+        for k in 0..len {
+            let _ = write!(s, "{}", num(traces[0].t[k] * 1e9));
+            for o in &outputs {
+                let _ = write!(s, ",{:.1}", o[k]);
+            }
+            s.push('\n');
+        }
+        write_atomic(&dir.join("simulated_traces.csv"), s.as_bytes())?;
+    }
+    let json = serde_json::to_string_pretty(&meta).expect("plain struct serialises");
+    write_atomic(&dir.join("export.json"), json.as_bytes())?;
+    Ok(meta)
+}
+
+/// Reads an export folder's `export.json` and `expected.csv` (`[sample][channel]`).
+pub fn read_expected(dir: &Path) -> Result<(ExportMeta, Vec<Vec<bool>>)> {
+    let mp = dir.join("export.json");
+    let mname = mp.display().to_string();
+    let text = std::fs::read_to_string(&mp)
+        .map_err(|e| Error::file(&mname, format!("cannot read: {e}")))?;
+    let meta: ExportMeta =
+        serde_json::from_str(&text).map_err(|e| Error::line(&mname, e.line(), e.to_string()))?;
+    let ep = dir.join("expected.csv");
+    let t = crate::traces::read_table(&ep)?;
+    let name = ep.display().to_string();
+    if t.columns.len() != meta.channels + 1 {
+        return Err(Error::line(
+            &name,
+            1,
+            format!(
+                "{} columns, expected {} (sample + {} channels)",
+                t.columns.len(),
+                meta.channels + 1,
+                meta.channels
+            ),
+        ));
+    }
+    if t.rows.len() != meta.samples {
+        return Err(Error::file(
+            &name,
+            format!(
+                "{} rows, export.json says {} samples",
+                t.rows.len(),
+                meta.samples
+            ),
+        ));
+    }
+    let mut expected = Vec::with_capacity(t.rows.len());
+    for (row, line) in t.rows.iter().zip(&t.lines) {
+        let mut r = Vec::with_capacity(meta.channels);
+        for (c, &v) in row[1..].iter().enumerate() {
+            if v != 0.0 && v != 1.0 {
+                return Err(Error::line(
+                    &name,
+                    *line,
+                    format!("column {} (ch{c}): {v} is not 0 or 1", c + 2),
+                ));
+            }
+            r.push(v == 1.0);
+        }
+        expected.push(r);
+    }
+    Ok((meta, expected))
+}

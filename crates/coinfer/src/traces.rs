@@ -1,1 +1,288 @@
-//! (in progress)
+//! Lab input: oscilloscope traces in the export layout (`time_ns,ch0,…`) or a single
+//! channel (`time,value`), spike detection on them, and scoring exactly like the
+//! simulation (slot by slot, [`crate::compare::DiscrepancyMap`]).
+//!
+//! Time units come from the first header cell: `time_ns` (ns), `time_ps` (ps), anything
+//! else starting with `time` (s, as scopes write). A file without a header is read as
+//! seconds. Every malformed input is an error naming the file and the line.
+//!
+//! The automatic detection threshold is halfway between the median of all values (the
+//! quiet baseline: most of a trace is between spikes) and the largest value; a spike ends
+//! when the trace falls back below a quarter of the way. It needs at least one spike
+//! somewhere in the file; give the threshold when no channel may fire.
+
+use crate::compare::DiscrepancyMap;
+use crate::error::{Error, Result};
+use crate::export::ExportMeta;
+use dfbsa::Detector;
+use dfbsa::detect::spikes_in_trace;
+use std::path::Path;
+
+/// A numeric CSV table: header names and rows, with each row's line number.
+#[derive(Debug, Clone, Default)]
+pub struct Table {
+    /// The file, for messages.
+    pub file: String,
+    /// Header cells (empty when the file had none).
+    pub columns: Vec<String>,
+    /// Rows of numbers.
+    pub rows: Vec<Vec<f64>>,
+    /// 1-based line of each row.
+    pub lines: Vec<usize>,
+}
+
+/// Reads a numeric CSV table (header optional; blank lines skipped).
+pub fn read_table(path: &Path) -> Result<Table> {
+    let name = path.display().to_string();
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| Error::file(&name, format!("cannot read: {e}")))?;
+    parse_table(&text, &name)
+}
+
+/// Parses a numeric CSV table's text; `name` names it in errors.
+pub fn parse_table(text: &str, name: &str) -> Result<Table> {
+    let mut t = Table {
+        file: name.into(),
+        ..Table::default()
+    };
+    let mut width = None;
+    for (i, raw) in text.lines().enumerate() {
+        let line = i + 1;
+        let l = raw.trim();
+        if l.is_empty() {
+            continue;
+        }
+        let cells: Vec<&str> = l.split(',').map(str::trim).collect();
+        if width.is_none() && cells.iter().any(|c| c.parse::<f64>().is_err()) {
+            // The first non-blank line may be a header.
+            t.columns = cells.iter().map(|c| c.to_string()).collect();
+            width = Some(cells.len());
+            continue;
+        }
+        let w = *width.get_or_insert(cells.len());
+        if cells.len() != w {
+            return Err(Error::line(
+                name,
+                line,
+                format!("{} cells, expected {w} like the first line", cells.len()),
+            ));
+        }
+        let mut row = Vec::with_capacity(w);
+        for (k, c) in cells.iter().enumerate() {
+            let v: f64 = c.parse().map_err(|_| {
+                let col = t
+                    .columns
+                    .get(k)
+                    .map_or(String::new(), |h| format!(" ({h})"));
+                Error::line(
+                    name,
+                    line,
+                    format!("column {}{col}: {c:?} is not a number", k + 1),
+                )
+            })?;
+            if !v.is_finite() {
+                return Err(Error::line(
+                    name,
+                    line,
+                    format!("column {}: {c} is not finite", k + 1),
+                ));
+            }
+            row.push(v);
+        }
+        t.rows.push(row);
+        t.lines.push(line);
+    }
+    if t.rows.is_empty() {
+        return Err(Error::file(
+            name,
+            if t.columns.is_empty() {
+                "the file is empty"
+            } else {
+                "the file has a header but no data rows"
+            },
+        ));
+    }
+    Ok(t)
+}
+
+/// Measured traces: one time base and one value series per channel.
+#[derive(Debug, Clone, Default)]
+pub struct Traces {
+    /// The file, for messages.
+    pub file: String,
+    /// Sample times, s (strictly increasing).
+    pub times: Vec<f64>,
+    /// `[channel][row]`.
+    pub values: Vec<Vec<f64>>,
+}
+
+impl Traces {
+    /// Builds traces from a table whose first column is time.
+    pub fn from_table(t: &Table) -> Result<Traces> {
+        let w = t.rows[0].len();
+        if w < 2 {
+            return Err(Error::line(
+                &t.file,
+                t.lines[0],
+                "need a time column and at least one value column",
+            ));
+        }
+        let unit = match t.columns.first().map(|c| c.to_ascii_lowercase()) {
+            Some(c) if c == "time_ns" => 1e-9,
+            Some(c) if c == "time_ps" => 1e-12,
+            Some(c) if c.starts_with("time") => 1.0,
+            Some(c) => {
+                return Err(Error::line(
+                    &t.file,
+                    1,
+                    format!("first column is {c:?}; expected time_ns, time_ps or time (s)"),
+                ));
+            }
+            None => 1.0,
+        };
+        let mut times = Vec::with_capacity(t.rows.len());
+        for (r, &line) in t.rows.iter().zip(&t.lines) {
+            let tm = r[0] * unit;
+            if times.last().is_some_and(|&p| tm <= p) {
+                return Err(Error::line(
+                    &t.file,
+                    line,
+                    format!("time {} does not increase", r[0]),
+                ));
+            }
+            times.push(tm);
+        }
+        let values = (1..w)
+            .map(|k| t.rows.iter().map(|r| r[k]).collect())
+            .collect();
+        Ok(Traces {
+            file: t.file.clone(),
+            times,
+            values,
+        })
+    }
+
+    /// Reads a scope CSV.
+    pub fn load(path: &Path) -> Result<Traces> {
+        Traces::from_table(&read_table(path)?)
+    }
+}
+
+/// How the spike threshold is chosen.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Threshold {
+    /// Halfway between the median and the maximum of all values (module docs).
+    Auto,
+    /// This level, in the trace's unit.
+    Value(f64),
+}
+
+/// The detector for `traces` under `threshold`.
+pub fn detector(traces: &Traces, threshold: Threshold) -> Detector {
+    match threshold {
+        Threshold::Value(v) => Detector {
+            threshold: v,
+            release: 0.5,
+        },
+        Threshold::Auto => {
+            let mut all: Vec<f64> = traces.values.iter().flatten().copied().collect();
+            all.sort_by(f64::total_cmp);
+            let base = all[all.len() / 2];
+            let peak = *all.last().unwrap_or(&base);
+            if peak <= base {
+                // A flat file has no spikes: no level is ever reached.
+                return Detector {
+                    threshold: f64::INFINITY,
+                    release: 0.5,
+                };
+            }
+            let thr = base + 0.5 * (peak - base);
+            let release = if thr > 0.0 {
+                (base + 0.25 * (peak - base)) / thr
+            } else {
+                0.5
+            };
+            Detector {
+                threshold: thr,
+                release,
+            }
+        }
+    }
+}
+
+/// Spikes per slot, `[sample][channel]`: a spike belongs to slot
+/// `floor((t − offset) / period)`; spikes outside `[0, samples)` are ignored.
+pub fn slot_spikes(
+    traces: &Traces,
+    det: &Detector,
+    period: f64,
+    samples: usize,
+    offset: f64,
+) -> Result<Vec<Vec<bool>>> {
+    if !(period.is_finite() && period > 0.0) {
+        return Err(Error::Invalid(format!(
+            "slot period {period} s must be > 0"
+        )));
+    }
+    let need = offset + (samples.saturating_sub(1)) as f64 * period;
+    let last = *traces.times.last().unwrap_or(&0.0);
+    if last < need {
+        return Err(Error::file(
+            &traces.file,
+            format!(
+                "covers up to {:.3} ns, but {samples} samples need at least {:.3} ns (wrong length?)",
+                last * 1e9,
+                need * 1e9
+            ),
+        ));
+    }
+    let mut out = vec![vec![false; traces.values.len()]; samples];
+    for (c, v) in traces.values.iter().enumerate() {
+        for s in spikes_in_trace(&traces.times, v, det) {
+            let j = ((s.time - offset) / period).floor();
+            if j >= 0.0 && (j as usize) < samples {
+                out[j as usize][c] = true;
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// Scores measured traces against an export's expected spikes. A multi-channel file must
+/// hold every channel; a single-channel file is compared with `channel` of the export.
+pub fn score(
+    traces: &Traces,
+    meta: &ExportMeta,
+    expected: &[Vec<bool>],
+    threshold: Threshold,
+    channel: Option<usize>,
+    offset: f64,
+) -> Result<(DiscrepancyMap, Detector)> {
+    let n = traces.values.len();
+    let expected: Vec<Vec<bool>> = match n {
+        1 if meta.channels != 1 || channel.is_some() => {
+            let c = channel.unwrap_or(0);
+            if c >= meta.channels {
+                return Err(Error::Invalid(format!(
+                    "channel {c} must be < {}",
+                    meta.channels
+                )));
+            }
+            expected.iter().map(|r| vec![r[c]]).collect()
+        }
+        _ if n == meta.channels => expected.to_vec(),
+        _ => {
+            return Err(Error::line(
+                &traces.file,
+                1,
+                format!(
+                    "{} value columns, expected {} (one per channel) or 1 with a channel given",
+                    n, meta.channels
+                ),
+            ));
+        }
+    };
+    let det = detector(traces, threshold);
+    let laser = slot_spikes(traces, &det, meta.period_ns * 1e-9, meta.samples, offset)?;
+    Ok((DiscrepancyMap::new(&expected, &laser)?, det))
+}

@@ -639,18 +639,220 @@ fn summary_md(
 
 // ---- sweep, export, score ----
 
+/// Arguments of `photonav coinfer sweep`.
 #[derive(clap::Args)]
-struct SweepArgs {}
-#[derive(clap::Args)]
-struct ExportArgs {}
-#[derive(clap::Args)]
-struct ScoreArgs {}
-fn run_sweep(_: &SweepArgs) -> Result<()> {
-    anyhow::bail!("todo")
+struct SweepArgs {
+    #[command(flatten)]
+    task: TaskArgs,
+    /// Injection-noise σ values (relative), comma-separated.
+    #[arg(long, value_delimiter = ',', default_values_t = coinfer::sweep::DEFAULT_SIGMAS)]
+    sigmas: Vec<f64>,
+    /// Device spreads (relative σ of the gain coefficient), comma-separated.
+    #[arg(long, value_delimiter = ',', default_values_t = coinfer::sweep::DEFAULT_SPREADS)]
+    spreads: Vec<f64>,
+    /// Seed of the noise.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Output folder (default: runs/<time>-coinfer-sweep-<task>).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Print one JSON object per point and nothing else.
+    #[arg(long)]
+    json: bool,
 }
-fn run_export(_: &ExportArgs) -> Result<()> {
-    anyhow::bail!("todo")
+
+fn out_dir(out: &Option<PathBuf>, label: &str) -> Result<PathBuf> {
+    match out {
+        Some(d) => {
+            std::fs::create_dir_all(d).with_context(|| format!("cannot create {}", d.display()))?;
+            Ok(d.clone())
+        }
+        None => new_run_dir(label),
+    }
 }
-fn run_score(_: &ScoreArgs) -> Result<()> {
-    anyhow::bail!("todo")
+
+fn run_sweep(a: &SweepArgs) -> Result<()> {
+    for v in a.sigmas.iter().chain(&a.spreads) {
+        if !(v.is_finite() && *v >= 0.0) {
+            anyhow::bail!("sweep values must be >= 0, got {v}");
+        }
+    }
+    let (_, _, rec) = record(&a.task)?;
+    let base = array_config(&a.task, rec.channels(), &NoiseSpec::none())?;
+    let points = coinfer::sweep::sweep(
+        &rec,
+        &DeviceParams::default(),
+        base,
+        &a.sigmas,
+        &a.spreads,
+        a.seed,
+    )?;
+    let label = task_label(&a.task.task);
+    let dir = out_dir(&a.out, &format!("coinfer-sweep-{label}"))?;
+    write_atomic(
+        &dir.join("sweep.csv"),
+        coinfer::sweep::to_csv(&points).as_bytes(),
+    )?;
+    let line = |kind: &str, cal: coinfer::Calibration| -> Vec<(f64, f64)> {
+        points
+            .iter()
+            .filter(|p| p.kind == kind && p.calibration == cal)
+            .filter_map(|p| {
+                p.score
+                    .as_ref()
+                    .ok()
+                    .map(|s| (100.0 * p.value, 100.0 * s.error_rate))
+            })
+            .collect()
+    };
+    crate::figures::save(
+        &SweepFigure {
+            title: format!("{label}: error rate vs injection amplitude noise"),
+            x_label: "Injection amplitude noise σ (% of the pulse)".into(),
+            series: vec![(
+                "per-device calibration".into(),
+                line("injection", coinfer::Calibration::PerDevice),
+            )],
+        },
+        &dir.join("sweep_injection"),
+    )?;
+    crate::figures::save(
+        &SweepFigure {
+            title: format!("{label}: error rate vs device spread"),
+            x_label: "Gain-coefficient spread σ (%)".into(),
+            series: vec![
+                (
+                    "per-device calibration".into(),
+                    line("spread", coinfer::Calibration::PerDevice),
+                ),
+                (
+                    "one shared calibration".into(),
+                    line("spread", coinfer::Calibration::Shared),
+                ),
+            ],
+        },
+        &dir.join("sweep_spread"),
+    )?;
+    for p in &points {
+        let cal = if p.calibration == coinfer::Calibration::Shared {
+            "shared"
+        } else {
+            "per-device"
+        };
+        match (&p.score, a.json) {
+            (Ok(s), true) => println!(
+                "{}",
+                json!({"kind": p.kind, "value": p.value, "calibration": cal, "score": s})
+            ),
+            (Err(e), true) => println!(
+                "{}",
+                json!({"kind": p.kind, "value": p.value, "calibration": cal, "error": e})
+            ),
+            (Ok(s), false) => println!(
+                "{:9} {:6} {:10}: {:5} mismatches, {:.3}%",
+                p.kind,
+                p.value,
+                cal,
+                s.mismatches,
+                100.0 * s.error_rate
+            ),
+            (Err(e), false) => println!("{:9} {:6} {:10}: {e}", p.kind, p.value, cal),
+        }
+    }
+    if !a.json {
+        println!("wrote {}", dir.display());
+    }
+    Ok(())
+}
+
+/// Arguments of `photonav coinfer export`.
+#[derive(clap::Args)]
+struct ExportArgs {
+    #[command(flatten)]
+    task: TaskArgs,
+    /// Output folder.
+    #[arg(long)]
+    out: PathBuf,
+    /// Rows per ns of drive.csv (AWG sample rate), GS/s.
+    #[arg(long, default_value_t = 20.0)]
+    sample_rate_gsps: f64,
+    /// Also write simulated_traces.csv (the simulated laser output, scope layout) at this rate, GS/s.
+    #[arg(long)]
+    simulate_gsps: Option<f64>,
+}
+
+fn run_export(a: &ExportArgs) -> Result<()> {
+    let (_, _, rec) = record(&a.task)?;
+    let config = array_config(&a.task, rec.channels(), &NoiseSpec::none())?;
+    let array = CoinferArray::new(
+        &DeviceParams::default(),
+        config,
+        coinfer::Calibration::PerDevice,
+    )?;
+    let meta =
+        coinfer::export::write_export(&a.out, &rec, &array, a.sample_rate_gsps, a.simulate_gsps)?;
+    println!(
+        "wrote {}: {} channels × {} samples, {} ns slots, drive.csv at {} GS/s",
+        a.out.display(),
+        meta.channels,
+        meta.samples,
+        meta.period_ns,
+        meta.sample_rate_gsps
+    );
+    Ok(())
+}
+
+/// Arguments of `photonav coinfer score`.
+#[derive(clap::Args)]
+#[command(allow_negative_numbers = true)]
+struct ScoreArgs {
+    /// Measured traces: `time_ns,ch0,…` (the export layout) or a single `time,value` channel.
+    #[arg(long)]
+    traces: PathBuf,
+    /// The export folder holding export.json and expected.csv.
+    #[arg(long)]
+    expected: PathBuf,
+    /// Spike threshold in the trace's unit (default: automatic, see the coinfer docs).
+    #[arg(long)]
+    threshold: Option<f64>,
+    /// For a single-channel file: which channel of the export it is.
+    #[arg(long)]
+    channel: Option<usize>,
+    /// Time of slot 0's start in the trace's time base, ns.
+    #[arg(long, default_value_t = 0.0)]
+    offset_ns: f64,
+    /// Print one JSON object (the score) and nothing else.
+    #[arg(long)]
+    json: bool,
+}
+
+fn run_score(a: &ScoreArgs) -> Result<()> {
+    let (meta, expected) = coinfer::export::read_expected(&a.expected)?;
+    let traces = coinfer::traces::Traces::load(&a.traces)?;
+    let th = a.threshold.map_or(
+        coinfer::traces::Threshold::Auto,
+        coinfer::traces::Threshold::Value,
+    );
+    let (map, det) =
+        coinfer::traces::score(&traces, &meta, &expected, th, a.channel, a.offset_ns * 1e-9)?;
+    let s = map.score();
+    if a.json {
+        println!("{}", serde_json::to_string(&s)?);
+    } else {
+        println!(
+            "{}: {} samples × {} channels, {} mismatches ({:.3}%): {} extra, {} missed (threshold {:.4e})",
+            a.traces.display(),
+            s.samples,
+            s.channels,
+            s.mismatches,
+            100.0 * s.error_rate,
+            s.false_positives,
+            s.false_negatives,
+            det.threshold
+        );
+        for m in map.mismatches().iter().take(20) {
+            println!("  sample {} channel {}: {:+}", m.sample, m.channel, m.sign);
+        }
+    }
+    Ok(())
 }
