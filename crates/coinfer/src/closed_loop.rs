@@ -54,7 +54,7 @@ impl LaserLayer {
 }
 
 /// Counters of a closed-loop evaluation.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
 pub struct LoopStats {
     /// Samples sent to layer 2 (channels × steps × T).
     pub channel_samples: usize,
@@ -62,6 +62,9 @@ pub struct LoopStats {
     pub differs_from_software: usize,
     /// With the full simulation: channel-samples where it differed from the shortcut.
     pub differs_from_shortcut: usize,
+    /// Largest |u − V_th| / V_th among the channel-samples that differed from software
+    /// (0 when none did): below the margin, a difference is a threshold call, not a fault.
+    pub max_differing_distance: f64,
 }
 
 struct Runner<'a> {
@@ -100,7 +103,11 @@ impl Runner<'_> {
         };
         self.stats.channel_samples += fired.len();
         for (k, (&f, &x)) in fired.iter().zip(&u64s).enumerate() {
-            self.stats.differs_from_software += usize::from(f != (x > self.v_th));
+            if f != (x > self.v_th) {
+                self.stats.differs_from_software += 1;
+                let d = (x - self.v_th).abs() / self.v_th;
+                self.stats.max_differing_distance = self.stats.max_differing_distance.max(d);
+            }
             if let Some(t) = &self.shortcut {
                 self.stats.differs_from_shortcut += usize::from(f != (x >= t[k]));
             }

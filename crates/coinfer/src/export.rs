@@ -3,7 +3,7 @@
 //! [`crate::traces`] reads back.
 //!
 //! Files in the export folder (all CSV with a header, written atomically):
-//! - `drive.csv`: `time_ns,ch0,…,ch{N−1}`, one row per AWG sample; each value is the drive
+//! - `drive.csv`: `time_ns,ch0,…,ch{N−1}`, one row per AWG sample (held until the next); each value is the drive
 //!   in units of V_th (u during a pulse, 0 between): multiply by the channel's calibrated
 //!   scale (`k_photons_per_unit` in `export.json` for the simulated device) for photons.
 //! - `expected.csv`: `sample,ch0,…`: the software's spikes (0/1), one row per slot.
@@ -110,15 +110,18 @@ pub fn write_export(
         k_photons_per_unit: array.array.channels()[0].k,
     };
 
-    // Row k at k / rate ns; each row sits in one slot, so only that slot's pulse is read.
+    // Row k starts at k / rate ns and holds its value for one AWG sample (zero-order
+    // hold), so the envelope is read at the sample's centre: a 100 ps pulse at 20 GS/s is
+    // exactly two rows, with no rounding at its edges.
     let rows = (m as f64 * meta.period_ns * rate_gsps).round() as usize;
     let mut drive = header("time_ns", n);
     for k in 0..rows {
         let t = k as f64 / rate_gsps;
-        let j = ((t / meta.period_ns).floor() as usize).min(m - 1);
+        let mid = (k as f64 + 0.5) / rate_gsps;
+        let j = ((mid / meta.period_ns).floor() as usize).min(m - 1);
         let env = cfg
             .shape
-            .envelope((t - j as f64 * meta.period_ns) * 1e-9, cfg.width);
+            .envelope((mid - j as f64 * meta.period_ns) * 1e-9, cfg.width);
         let _ = write!(drive, "{}", num(t));
         for c in 0..n {
             let _ = write!(drive, ",{}", num(rec.inputs[j][c] * env));

@@ -856,3 +856,100 @@ fn run_score(a: &ScoreArgs) -> Result<()> {
     }
     Ok(())
 }
+
+/// `photonav eval --laser-in-the-loop`: the same episodes with software layer 2 and with
+/// the array's (shortcut, full simulation, or noisy full simulation).
+pub fn eval_in_loop(
+    args: &super::eval::EvalArgs,
+    actor: &SpikingActor,
+    scenario: &Scenario,
+) -> Result<()> {
+    use coinfer::closed_loop::{LaserLayer, evaluate};
+    let spec = NoiseSpec::from_arg(&args.noise)?.with_seed(args.seed);
+    let config = ArrayConfig {
+        channels: actor.config.h2,
+        noise: spec.noise,
+        ..coinfer::array_config()
+    };
+    let array = CoinferArray::new(&DeviceParams::default(), config, spec.calibration)?;
+    let full = args.full_sim || !spec.noise.is_ideal();
+    let layer = if full {
+        LaserLayer::Array {
+            array,
+            seed: args.seed,
+        }
+    } else {
+        LaserLayer::threshold_of(&array)
+    };
+    let software = LaserLayer::Software {
+        v_th: f64::from(actor.config.v_th),
+    };
+    let start = std::time::Instant::now();
+    let (sw, _) = evaluate(
+        actor,
+        &mut Env::new(scenario.clone(), args.seed),
+        args.episodes,
+        &software,
+    )?;
+    let t_sw = start.elapsed().as_secs_f64();
+    let start = std::time::Instant::now();
+    let (laser, stats) = evaluate(
+        actor,
+        &mut Env::new(scenario.clone(), args.seed),
+        args.episodes,
+        &layer,
+    )?;
+    let t_laser = start.elapsed().as_secs_f64();
+    let mode = if full { "full-sim" } else { "shortcut" };
+    if args.json {
+        println!(
+            "{}",
+            json!({
+                "success_rate": laser.success_rate,
+                "collision_rate": laser.collision_rate,
+                "timeout_rate": laser.timeout_rate,
+                "avg_reward": laser.avg_reward,
+                "episodes": laser.episodes,
+                "laser_in_the_loop": true,
+                "noise": spec.name,
+                "layer2": mode,
+                "software": sw,
+                "loop": stats,
+                "wall_s": t_laser,
+            })
+        );
+    } else {
+        println!(
+            "{} episodes on {}, seed {}:\n  software layer 2:        success {:.1}%, collision {:.1}%, timeout {:.1}%, reward {:.2} ({:.1} s)",
+            sw.episodes,
+            args.scenario.display(),
+            args.seed,
+            100.0 * sw.success_rate,
+            100.0 * sw.collision_rate,
+            100.0 * sw.timeout_rate,
+            sw.avg_reward,
+            t_sw
+        );
+        println!(
+            "  laser layer 2 ({mode}, noise {}): success {:.1}%, collision {:.1}%, timeout {:.1}%, reward {:.2} ({:.1} s)",
+            spec.name,
+            100.0 * laser.success_rate,
+            100.0 * laser.collision_rate,
+            100.0 * laser.timeout_rate,
+            laser.avg_reward,
+            t_laser
+        );
+        println!(
+            "  {} channel-samples; {} differ from the software LIF (all within {:.4}% of V_th){}",
+            stats.channel_samples,
+            stats.differs_from_software,
+            100.0 * stats.max_differing_distance,
+            if full && spec.noise.is_ideal() {
+                format!(", {} from the shortcut", stats.differs_from_shortcut)
+            } else {
+                String::new()
+            }
+        );
+    }
+    Ok(())
+}

@@ -23,6 +23,17 @@ pub struct EvalArgs {
     /// Print one JSON object and nothing else.
     #[arg(long)]
     pub json: bool,
+    /// Layer 2 from the simulated DFB-SA array at every control step (software-only is
+    /// run beside it on the same episodes).
+    #[arg(long)]
+    pub laser_in_the_loop: bool,
+    /// Array non-idealities with --laser-in-the-loop: `none`, `lab` or a TOML file (any
+    /// noise needs the full simulation, ~6 ms per step: use few --episodes).
+    #[arg(long, default_value = "none", requires = "laser_in_the_loop")]
+    pub noise: String,
+    /// Simulate every laser at every step instead of the exact noiseless shortcut.
+    #[arg(long, requires = "laser_in_the_loop")]
+    pub full_sim: bool,
 }
 
 /// Runs `photonav eval`.
@@ -33,6 +44,9 @@ pub fn run(args: &EvalArgs) -> Result<()> {
     let mut actor = SpikingActor::load(&args.model)
         .with_context(|| format!("loading model {}", args.model.display()))?;
     let scenario = Scenario::from_file(&args.scenario)?;
+    if args.laser_in_the_loop {
+        return crate::cmd::coinfer::eval_in_loop(args, &actor, &scenario);
+    }
     let mut env = Env::new(scenario, args.seed);
     let s = td3::evaluate(&mut actor, &mut env, args.episodes)?;
     if args.json {
