@@ -35,8 +35,8 @@ pub enum LaserLayer {
     },
     /// The full simulation.
     Array {
-        /// The array.
-        array: CoinferArray,
+        /// The array (boxed: it is much larger than the other variants).
+        array: Box<CoinferArray>,
         /// Base seed of the per-step noise.
         seed: u64,
     },
@@ -85,14 +85,17 @@ impl Runner<'_> {
                 u64s.iter().zip(thresholds).map(|(&x, t)| x >= *t).collect()
             }
             LaserLayer::Array { array, seed } => {
-                let a = if array.array.config().noise.is_ideal() {
-                    array.clone()
+                let fresh;
+                let a: &CoinferArray = if array.array.config().noise.is_ideal() {
+                    array
                 } else {
                     // Fresh noise per step: the same devices, a new stream.
-                    array.with_run_seed(seed.wrapping_mul(0x9E37_79B9).wrapping_add(self.runs))
+                    fresh =
+                        array.with_run_seed(seed.wrapping_mul(0x9E37_79B9).wrapping_add(self.runs));
+                    &fresh
                 };
                 self.runs += 1;
-                match a.drive(&[u64s.clone()]) {
+                match a.drive(std::slice::from_ref(&u64s)) {
                     Ok(mut s) => s.pop().unwrap_or_default(),
                     Err(e) => {
                         self.error.get_or_insert(e);

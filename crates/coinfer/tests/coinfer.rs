@@ -334,7 +334,7 @@ fn closed_loop_shortcut_and_full_simulation_equal_software_when_noiseless() {
     let (sw, _) = run(&LaserLayer::Software { v_th: 1.0 });
     let (short, s1) = run(&LaserLayer::threshold_of(&a));
     let (full, s2) = run(&LaserLayer::Array {
-        array: a.clone(),
+        array: Box::new(a.clone()),
         seed: 0,
     });
     assert_eq!(sw, short);

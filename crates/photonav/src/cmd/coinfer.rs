@@ -875,7 +875,7 @@ pub fn eval_in_loop(
     let full = args.full_sim || !spec.noise.is_ideal();
     let layer = if full {
         LaserLayer::Array {
-            array,
+            array: Box::new(array),
             seed: args.seed,
         }
     } else {
