@@ -6,10 +6,9 @@
 //! else starting with `time` (s, as scopes write). A file without a header is read as
 //! seconds. Every malformed input is an error naming the file and the line.
 //!
-//! The automatic detection threshold is halfway between the median of all values (the
-//! quiet baseline: most of a trace is between spikes) and the largest value; a spike ends
-//! when the trace falls back below a quarter of the way. It needs at least one spike
-//! somewhere in the file; give the threshold when no channel may fire.
+//! The automatic detection threshold separates the per-slot peaks into quiet and spiking
+//! groups at their widest ratio gap (see [`detector`]); it needs both kinds of slot in the
+//! file and says so otherwise: then give the threshold.
 
 use crate::compare::DiscrepancyMap;
 use crate::error::{Error, Result};
@@ -177,36 +176,74 @@ pub enum Threshold {
     Value(f64),
 }
 
-/// The detector for `traces` under `threshold`.
-pub fn detector(traces: &Traces, threshold: Threshold) -> Detector {
-    match threshold {
-        Threshold::Value(v) => Detector {
+/// Smallest ratio between the slot peaks above and below the automatic threshold.
+pub const MIN_AUTO_GAP: f64 = 4.0;
+
+/// The detector for `traces` under `threshold`, with `period`-long slots from `offset`.
+///
+/// Automatic: a spike is all-or-none, so the per-slot peaks (above the median, the quiet
+/// baseline) fall into two groups far apart. The threshold sits at the geometric middle of
+/// the widest ratio gap between consecutive sorted peaks; when no gap reaches
+/// [`MIN_AUTO_GAP`] (every slot alike: all spikes or none) it is an error asking for a
+/// threshold, rather than a guess.
+pub fn detector(
+    traces: &Traces,
+    threshold: Threshold,
+    period: f64,
+    samples: usize,
+    offset: f64,
+) -> Result<Detector> {
+    if let Threshold::Value(v) = threshold {
+        if !(v.is_finite() && v > 0.0) {
+            return Err(Error::Invalid(format!("threshold {v} must be > 0")));
+        }
+        return Ok(Detector {
             threshold: v,
             release: 0.5,
-        },
-        Threshold::Auto => {
-            let mut all: Vec<f64> = traces.values.iter().flatten().copied().collect();
-            all.sort_by(f64::total_cmp);
-            let base = all[all.len() / 2];
-            let peak = *all.last().unwrap_or(&base);
-            if peak <= base {
-                // A flat file has no spikes: no level is ever reached.
-                return Detector {
-                    threshold: f64::INFINITY,
-                    release: 0.5,
-                };
+        });
+    }
+    let mut all: Vec<f64> = traces.values.iter().flatten().copied().collect();
+    all.sort_by(f64::total_cmp);
+    let base = all[all.len() / 2];
+    let mut peaks = Vec::new();
+    for v in &traces.values {
+        let mut slot = vec![f64::NEG_INFINITY; samples];
+        for (t, x) in traces.times.iter().zip(v) {
+            let j = ((t - offset) / period).floor();
+            if j >= 0.0 && (j as usize) < samples {
+                slot[j as usize] = slot[j as usize].max(x - base);
             }
-            let thr = base + 0.5 * (peak - base);
+        }
+        peaks.extend(slot.into_iter().filter(|p| p.is_finite()));
+    }
+    let top = peaks.iter().copied().fold(0.0, f64::max);
+    let floor = (top * 1e-9).max(f64::MIN_POSITIVE);
+    let mut p: Vec<f64> = peaks.iter().map(|x| x.max(floor)).collect();
+    p.sort_by(f64::total_cmp);
+    let best = p
+        .windows(2)
+        .map(|w| (w[1] / w[0], w[0], w[1]))
+        .max_by(|a, b| a.0.total_cmp(&b.0));
+    match best {
+        Some((ratio, lo, hi)) if ratio >= MIN_AUTO_GAP => {
+            let thr = base + (lo * hi).sqrt();
             let release = if thr > 0.0 {
-                (base + 0.25 * (peak - base)) / thr
+                (base + 0.5 * (lo * hi).sqrt()) / thr
             } else {
                 0.5
             };
-            Detector {
+            Ok(Detector {
                 threshold: thr,
                 release,
-            }
+            })
         }
+        _ => Err(Error::file(
+            &traces.file,
+            format!(
+                "cannot choose a spike threshold automatically: every slot's peak is alike \
+                 (no gap of {MIN_AUTO_GAP}x between quiet and spiking slots; all spikes or none?): give one"
+            ),
+        )),
     }
 }
 
@@ -282,7 +319,8 @@ pub fn score(
             ));
         }
     };
-    let det = detector(traces, threshold);
-    let laser = slot_spikes(traces, &det, meta.period_ns * 1e-9, meta.samples, offset)?;
+    let period = meta.period_ns * 1e-9;
+    let det = detector(traces, threshold, period, meta.samples, offset)?;
+    let laser = slot_spikes(traces, &det, period, meta.samples, offset)?;
     Ok((DiscrepancyMap::new(&expected, &laser)?, det))
 }

@@ -251,6 +251,19 @@ fn export_then_score_round_trip_with_noise() {
     .unwrap();
     let n = expected.iter().flatten().filter(|&&e| e).count();
     assert_eq!(miss.score().false_negatives, n);
+    // A file with no spike anywhere: no automatic threshold, a clear error instead.
+    let flat = Traces {
+        file: "flat.csv".into(),
+        times: tr.times.clone(),
+        values: vec![vec![1.0; tr.times.len()]; 3],
+    };
+    let e = score(&flat, &meta, &expected, Threshold::Auto, None, 0.0)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.starts_with("flat.csv: cannot choose a spike threshold automatically"),
+        "{e}"
+    );
 }
 
 #[test]

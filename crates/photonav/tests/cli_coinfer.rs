@@ -25,7 +25,13 @@ fn small_model(dir: &Path) -> String {
         h2: 8,
         ..ActorConfig::default()
     };
-    SpikingActor::with_seed(cfg, 1).save(&path).unwrap();
+    let mut actor = SpikingActor::with_seed(cfg, 1);
+    // About half of layer 2 fires, so the traces hold both quiet and spiking slots.
+    let obs: Vec<f32> = (0..16)
+        .flat_map(|k| snn::bench::sample_observation().map(|v| v * (0.5 + k as f32 / 16.0)))
+        .collect();
+    actor.calibrate_firing(&obs, 16, 0.5);
+    actor.save(&path).unwrap();
     path.to_str().unwrap().to_string()
 }
 
@@ -100,6 +106,9 @@ fn coinfer_json_figures_and_export_score_round_trip() {
         "--expected",
         exp.to_str().unwrap(),
         "--json",
+        // The simulator's own detection level, photons (auto is tested in the library).
+        "--threshold",
+        "1e6",
     ]);
     assert!(ok, "{err}");
     let v: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
