@@ -37,12 +37,21 @@ impl Figure for DiscrepancyFigure {
             .margin(15)
             .x_label_area_size(45)
             .y_label_area_size(60)
-            .build_cartesian_2d(0.0..n, 0.0..ch)?;
+            // Headroom above the top channel keeps the legend off the data.
+            .build_cartesian_2d(0.0..n, 0.0..ch * 1.2)?;
         chart
             .configure_mesh()
             .disable_mesh()
             .x_desc("Control step (sample)")
             .y_desc("Channel (laser)")
+            .y_label_formatter(&|v| {
+                if *v <= ch {
+                    format!("{v:.0}")
+                } else {
+                    String::new()
+                }
+            })
+            .x_label_formatter(&|v| format!("{v:.0}"))
             .label_style(("sans-serif", 14))
             .axis_desc_style(("sans-serif", 16))
             .draw()?;
