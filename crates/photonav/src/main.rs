@@ -42,6 +42,8 @@ enum Command {
     Act(cmd::act::ActArgs),
     /// Ablation grid (settings × seeds): run here or as a Slurm array; `collect` aggregates.
     Ablate(cmd::ablate::AblateArgs),
+    /// Co-inference: the Actor's layer 2 on the simulated DFB-SA laser array; sweep, export, score.
+    Coinfer(cmd::coinfer::CoinferArgs),
 }
 
 fn main() {
@@ -57,6 +59,7 @@ fn main() {
         Some(Command::Run(a)) => cmd::run::run(&a),
         Some(Command::Eval(a)) => cmd::eval::run(&a),
         Some(Command::Ablate(a)) => cmd::ablate::run(&a),
+        Some(Command::Coinfer(a)) => cmd::coinfer::run(&a),
         None => cmd::run::run(&cmd::run::RunArgs::default()),
     };
     if let Err(e) = result {

@@ -4,6 +4,7 @@
 //! Text uses an embedded DejaVu Sans, so no system font configuration is needed.
 
 pub mod ablation;
+pub mod coinfer;
 pub mod curves;
 pub mod laser;
 pub mod world;
