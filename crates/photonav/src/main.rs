@@ -34,6 +34,8 @@ enum Command {
     Energy(cmd::energy::EnergyArgs),
     /// The whole paper with the bundled model: evaluation, co-inference, energy, report.
     Run(cmd::run::RunArgs),
+    /// Regenerate report.md, report.html and figures of a run folder.
+    Report(cmd::report::ReportArgs),
     /// Train the spiking TD3 agent into runs/NAME/.
     Train(cmd::train::TrainArgs),
     /// Evaluate a trained Actor on random episodes of a scenario.
@@ -57,6 +59,7 @@ fn main() {
         Some(Command::Act(a)) => cmd::act::run(&a),
         Some(Command::Train(a)) => cmd::train::run(&a),
         Some(Command::Run(a)) => cmd::run::run(&a),
+        Some(Command::Report(a)) => cmd::report::run(&a),
         Some(Command::Eval(a)) => cmd::eval::run(&a),
         Some(Command::Ablate(a)) => cmd::ablate::run(&a),
         Some(Command::Coinfer(a)) => cmd::coinfer::run(&a),

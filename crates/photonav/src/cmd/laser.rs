@@ -177,7 +177,7 @@ pub fn run(args: &LaserArgs) -> Result<()> {
         LaserCommand::Respond(a) => respond(a),
         LaserCommand::Threshold(a) => threshold(a),
         LaserCommand::Pulsation(a) => pulsation(a),
-        LaserCommand::Demo(a) => demo(a),
+        LaserCommand::Demo(a) => demo(a, true),
     }
 }
 
@@ -390,7 +390,7 @@ fn train_of(shape: PulseShape, width: f64, pulses: &[(f64, f64)]) -> Result<Puls
     )?)
 }
 
-fn demo(a: &DemoArgs) -> Result<()> {
+fn demo(a: &DemoArgs, verbose: bool) -> Result<()> {
     let n = a.device.neuron(explicit_frac())?;
     let rect = PulseShape::Rectangular;
     let w = 100e-12;
@@ -510,6 +510,9 @@ fn demo(a: &DemoArgs) -> Result<()> {
     let f = fig4_panel(&n, &train, t_end, &r.trace.unwrap_or_default());
     save(&|p| crate::figures::save(&f, p), "fig4_panel")?;
 
+    if !verbose {
+        return Ok(());
+    }
     println!(
         "bias {:.3} mA ({:.3} I_th), excitation threshold {thr:.1} photons",
         n.bias_ma(),
@@ -521,7 +524,7 @@ fn demo(a: &DemoArgs) -> Result<()> {
     Ok(())
 }
 
-/// Writes the `photonav laser demo` figures with their default settings into `out`.
+/// Writes the `photonav laser demo` figures with their default settings into `out`, quietly.
 pub fn demo_figures(out: &std::path::Path) -> Result<()> {
     #[derive(clap::Parser)]
     struct Defaults {
@@ -532,5 +535,5 @@ pub fn demo_figures(out: &std::path::Path) -> Result<()> {
         .to_str()
         .with_context(|| format!("{} is not valid UTF-8", out.display()))?;
     let d = <Defaults as clap::Parser>::try_parse_from(["demo", "--out", out])?;
-    demo(&d.demo)
+    demo(&d.demo, false)
 }

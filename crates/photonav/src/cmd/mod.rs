@@ -8,6 +8,7 @@ pub mod energy;
 pub mod eval;
 pub mod laser;
 pub mod render;
+pub mod report;
 pub mod run;
 pub mod sim;
 pub mod train;

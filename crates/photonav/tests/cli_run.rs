@@ -1,0 +1,101 @@
+//! `photonav run` and `photonav report` as a newcomer runs them.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn photonav(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_photonav"))
+        .args(args)
+        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn run_writes_everything_it_promises() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("a run with spaces");
+    let o = photonav(&["run", "--episodes", "3", "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        stdout.contains("| navigation success (arena) |"),
+        "{stdout}"
+    );
+    for f in [
+        "report.md",
+        "report.html",
+        "summary.json",
+        "trajectories.png",
+        "trajectories.svg",
+        "trajectories-dynamic.png",
+        "training-curves.png",
+        "laser/fig2e_threshold.png",
+        "laser/frequency_vs_bias.svg",
+        "coinfer-task1/coinfer.json",
+        "coinfer-task2/discrepancy_map.png",
+    ] {
+        assert!(out.join(f).exists(), "missing {f}");
+    }
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s["arena"]["episodes"], 3);
+    for t in ["task1", "task2"] {
+        let c = &s["coinfer"][t];
+        assert_eq!(c["channels"], 128);
+        let (m, n) = (
+            c["mismatches"].as_f64().unwrap(),
+            c["samples"].as_f64().unwrap(),
+        );
+        assert!((c["error_rate"].as_f64().unwrap() - m / (128.0 * n)).abs() < 1e-12);
+    }
+    // The markdown links figures relatively; the HTML inlines them.
+    let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(md.contains("](trajectories.png)") && !md.contains("](/"));
+    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    assert!(
+        html.matches("<svg").count() >= 6 && !html.contains("src=\"") && !html.contains(".png\"")
+    );
+
+    // `report` regenerates the same files from the folder.
+    std::fs::remove_file(out.join("report.html")).unwrap();
+    let o = photonav(&["report", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(out.join("report.html").exists());
+}
+
+#[test]
+fn report_on_broken_training_folders_is_a_clear_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = dir.path();
+    // Missing metrics and nothing else: a clear "nothing to report".
+    let o = photonav(&["report", run.to_str().unwrap()]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("nothing to report"));
+    // Corrupt metrics.csv: names the file, line and column.
+    let m = run.join("metrics.csv");
+    std::fs::write(
+        &m,
+        "epoch,env_steps,avg_reward,success_rate\n1,5000,-3.5,0.1\n2,10000,oops,0.2\n",
+    )
+    .unwrap();
+    let o = photonav(&["report", run.to_str().unwrap()]);
+    assert!(!o.status.success());
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        e.contains("metrics.csv")
+            && e.contains("line 3")
+            && e.contains("avg_reward")
+            && !e.contains("panicked"),
+        "{e}"
+    );
+    std::fs::write(&m, "").unwrap();
+    let e =
+        String::from_utf8_lossy(&photonav(&["report", run.to_str().unwrap()]).stderr).to_string();
+    assert!(e.contains("empty file"), "{e}");
+    std::fs::write(&m, "epoch,env_steps\n1,5\n").unwrap();
+    let e =
+        String::from_utf8_lossy(&photonav(&["report", run.to_str().unwrap()]).stderr).to_string();
+    assert!(e.contains("missing column"), "{e}");
+    assert!(!Path::new(&run.join("report.md")).exists());
+}
