@@ -7,6 +7,9 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use td3::EpochMetrics;
 
+/// One panel: its y label, the value per epoch, the line colour.
+type Panel = (&'static str, fn(&EpochMetrics) -> f64, RGBColor);
+
 /// The paper's Fig. 3(a1)–(a2) for one run.
 pub struct TrainingCurves {
     /// Title above both panels.
@@ -38,20 +41,16 @@ impl Figure for TrainingCurves {
         let n = self.rows.len();
         let tail = ((n as f64 * self.summary_fraction).ceil() as usize).clamp(1, n.max(1));
         let x_tail = if n > 0 { steps[n - tail] } else { 0.0 };
-        let series: [(&str, Box<dyn Fn(&EpochMetrics) -> f64>, RGBColor); 2] = [
-            (
-                "average reward",
-                Box::new(|r: &EpochMetrics| r.avg_reward),
-                RGBColor(31, 119, 180),
-            ),
+        let series: [Panel; 2] = [
+            ("average reward", |r| r.avg_reward, RGBColor(31, 119, 180)),
             (
                 "success rate (%)",
-                Box::new(|r: &EpochMetrics| 100.0 * r.success_rate),
+                |r| 100.0 * r.success_rate,
                 RGBColor(214, 39, 40),
             ),
         ];
         for (panel, (label, value, color)) in panels.iter().zip(series.iter()) {
-            let ys: Vec<f64> = self.rows.iter().map(|r| value(r)).collect();
+            let ys: Vec<f64> = self.rows.iter().map(value).collect();
             let (mut lo, mut hi) = ys
                 .iter()
                 .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), y| {
