@@ -143,6 +143,9 @@ pub struct Trainer {
     acc: EpochAccumulator,
     wall_offset: f64,
     started: std::time::Instant,
+    /// A fresh run explores uniformly and calibrates firing once warm-up ends; a resumed
+    /// run keeps its trained Actor and refills the buffer with it.
+    fresh: bool,
 }
 
 /// Seed offset of the training environment and of the evaluation episodes.
@@ -181,6 +184,7 @@ impl Trainer {
             acc: EpochAccumulator::default(),
             wall_offset: 0.0,
             started: std::time::Instant::now(),
+            fresh: true,
         })
     }
 
@@ -210,8 +214,8 @@ impl Trainer {
     }
 
     /// Puts a resumed run's counters back: steps, epochs, curriculum radius, wall time.
-    /// The replay buffer starts empty and refills for `learning_starts` steps before
-    /// updates resume.
+    /// The replay buffer starts empty and refills for `learning_starts` steps (acting with
+    /// the loaded Actor and exploration noise, no recalibration) before updates resume.
     pub fn restore_progress(
         &mut self,
         env_steps: u64,
@@ -225,6 +229,7 @@ impl Trainer {
         self.env.set_goal_radius(goal_radius);
         self.wall_offset = wall_s;
         self.started = std::time::Instant::now();
+        self.fresh = false;
     }
 
     /// One environment step (and the updates that follow it); returns the epoch's metrics
@@ -233,7 +238,7 @@ impl Trainer {
         let cfg = &self.cfg;
         // 1. Act: random warm-up, then the policy with exploration (noise or forced turn).
         let warming_up = self.replay.len() < cfg.learning_starts as usize;
-        let action = if warming_up {
+        let action = if warming_up && self.fresh {
             self.explorer.random_action()
         } else {
             let a = self.agent.act(&self.obs);
@@ -271,7 +276,8 @@ impl Trainer {
         // Easy to overlook: with W ≥ 0, no biases and PyTorch's init no neuron fires at
         // first, so the surrogate gradient is tiny; once, when warm-up ends, rescale the
         // hidden layers so `init_firing_rate` of them fire on the warm-up states.
-        if warming_up
+        if self.fresh
+            && warming_up
             && self.replay.len() == self.cfg.learning_starts as usize
             && self.cfg.init_firing_rate > 0.0
         {
