@@ -141,3 +141,20 @@ fn bad_configs_are_clear_errors() {
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("nonexistent.safetensors"));
 }
+
+#[test]
+fn goal_seeker_baseline_evaluates() {
+    let out = ok(&photonav(&[
+        "eval",
+        "--goal-seeker",
+        "--scenario",
+        "scenarios/empty.toml",
+        "--episodes",
+        "5",
+        "--json",
+    ]));
+    let v: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
+    assert_eq!(v["episodes"], 5);
+    // In an empty room the controller cannot hit a box; it reaches most goals.
+    assert!(v["success_rate"].as_f64().unwrap() >= 0.6, "{v}");
+}

@@ -34,6 +34,34 @@ pub struct EvalArgs {
     /// Simulate every laser at every step instead of the exact noiseless shortcut.
     #[arg(long, requires = "laser_in_the_loop")]
     pub full_sim: bool,
+    /// Evaluate the hand-written "turn to goal, dodge" controller instead of a model (the
+    /// yardstick a learned policy should beat).
+    #[arg(long, conflicts_with = "laser_in_the_loop")]
+    pub goal_seeker: bool,
+}
+
+/// The goal seeker on `episodes` random episodes of `env`.
+fn evaluate_goal_seeker(env: &mut Env, episodes: usize) -> Result<td3::EvalSummary> {
+    let sectors = env.scenario().spec.lidar.sectors;
+    let mut results = Vec::with_capacity(episodes);
+    for _ in 0..episodes {
+        env.reset()?;
+        let mut reward = 0.0;
+        let out = loop {
+            let o = env.step(navsim::baseline::goal_seeker(env.obs(), sectors));
+            reward += o.reward;
+            if o.done() {
+                break o;
+            }
+        };
+        results.push(td3::EpisodeResult {
+            reward,
+            reached: out.reached,
+            collided: out.collided,
+            steps: env.steps(),
+        });
+    }
+    Ok(td3::summarise(&results))
 }
 
 /// Runs `photonav eval`.
@@ -41,14 +69,21 @@ pub fn run(args: &EvalArgs) -> Result<()> {
     if args.episodes == 0 {
         anyhow::bail!("--episodes must be at least 1");
     }
-    let mut actor = SpikingActor::load(&args.model)
-        .with_context(|| format!("loading model {}", args.model.display()))?;
     let scenario = Scenario::from_file(&args.scenario)?;
-    if args.laser_in_the_loop {
-        return crate::cmd::coinfer::eval_in_loop(args, &actor, &scenario);
-    }
-    let mut env = Env::new(scenario, args.seed);
-    let s = td3::evaluate(&mut actor, &mut env, args.episodes)?;
+    let s = if args.goal_seeker {
+        evaluate_goal_seeker(&mut Env::new(scenario, args.seed), args.episodes)?
+    } else {
+        let mut actor = SpikingActor::load(&args.model)
+            .with_context(|| format!("loading model {}", args.model.display()))?;
+        if args.laser_in_the_loop {
+            return crate::cmd::coinfer::eval_in_loop(args, &actor, &scenario);
+        }
+        td3::evaluate(
+            &mut actor,
+            &mut Env::new(scenario, args.seed),
+            args.episodes,
+        )?
+    };
     if args.json {
         println!("{}", serde_json::to_string(&s)?);
     } else {
