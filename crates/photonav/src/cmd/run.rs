@@ -119,13 +119,6 @@ fn evaluate_with_tracks(
 /// Runs `photonav run`.
 pub fn run(args: &RunArgs) -> Result<()> {
     let t0 = Instant::now();
-    let dir = match &args.out {
-        Some(d) => {
-            std::fs::create_dir_all(d).with_context(|| format!("cannot create {}", d.display()))?;
-            d.clone()
-        }
-        None => crate::fsutil::new_run_dir("run")?,
-    };
     let mut actor = SpikingActor::load(&args.model).with_context(|| {
         format!(
             "loading the model {} (run from the repository root, or pass --model)",
@@ -135,6 +128,13 @@ pub fn run(args: &RunArgs) -> Result<()> {
     if args.episodes == 0 {
         anyhow::bail!("--episodes must be at least 1");
     }
+    let dir = match &args.out {
+        Some(d) => {
+            std::fs::create_dir_all(d).with_context(|| format!("cannot create {}", d.display()))?;
+            d.clone()
+        }
+        None => crate::fsutil::new_run_dir("run")?,
+    };
 
     // 1. Navigation: the arena and the moving-obstacle scenario.
     let bar = stage("evaluating");
