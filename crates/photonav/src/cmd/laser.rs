@@ -325,57 +325,49 @@ fn series(label: &str, color: RGBColor, t: &[f64], v: impl Iterator<Item = f64>)
     }
 }
 
+/// The injected-light and output rows every laser figure starts with.
+fn io_rows(train: &PulseTrain, t_end: f64, tr: &Trace) -> Vec<Row> {
+    vec![
+        Row {
+            y_label: "Injected S_ext (photons)".into(),
+            series: vec![Series {
+                label: String::new(),
+                color: RED,
+                points: input_points(train, t_end),
+            }],
+        },
+        Row {
+            y_label: "Output S − S_ext (photons)".into(),
+            series: vec![series("", BLUE, &tr.t, tr.output().into_iter())],
+        },
+    ]
+}
+
 /// Input / output panels for a pulse train (Fig. 2(e)–(g) style).
 fn io_figure(n: &Neuron, title: &str, train: &PulseTrain, t_end: f64) -> Result<Stack> {
     let r = n.run(train, t_end, Record::Steps)?;
-    let tr = r.trace.unwrap_or_default();
     Ok(Stack {
         title: title.into(),
         x_label: "Time (ns)".into(),
-        rows: vec![
-            Row {
-                y_label: "Injected S_ext (photons)".into(),
-                series: vec![Series {
-                    label: String::new(),
-                    color: RED,
-                    points: input_points(train, t_end),
-                }],
-            },
-            Row {
-                y_label: "Output S − S_ext (photons)".into(),
-                series: vec![series("", BLUE, &tr.t, tr.output().into_iter())],
-            },
-        ],
+        rows: io_rows(train, t_end, &r.trace.unwrap_or_default()),
     })
 }
 
-fn fig4_panel(n: &Neuron, train: &PulseTrain, t_end: f64, tr: &Trace) -> Stack {
-    let _ = n;
+/// Input, output and both carrier densities (Fig. 4 style).
+fn fig4_panel(train: &PulseTrain, t_end: f64, tr: &Trace) -> Stack {
+    let mut rows = io_rows(train, t_end, tr);
+    rows.push(Row {
+        y_label: "N1 (m⁻³)".into(),
+        series: vec![series("", GREEN, &tr.t, tr.n1.iter().copied())],
+    });
+    rows.push(Row {
+        y_label: "N2 (m⁻³)".into(),
+        series: vec![series("", PURPLE, &tr.t, tr.n2.iter().copied())],
+    });
     Stack {
         title: "DFB-SA laser driven by a sample train (Fig. 4 style)".into(),
         x_label: "Time (ns)".into(),
-        rows: vec![
-            Row {
-                y_label: "Injected S_ext (photons)".into(),
-                series: vec![Series {
-                    label: String::new(),
-                    color: RED,
-                    points: input_points(train, t_end),
-                }],
-            },
-            Row {
-                y_label: "Output S − S_ext (photons)".into(),
-                series: vec![series("", BLUE, &tr.t, tr.output().into_iter())],
-            },
-            Row {
-                y_label: "N1 (m⁻³)".into(),
-                series: vec![series("", GREEN, &tr.t, tr.n1.iter().copied())],
-            },
-            Row {
-                y_label: "N2 (m⁻³)".into(),
-                series: vec![series("", PURPLE, &tr.t, tr.n2.iter().copied())],
-            },
-        ],
+        rows,
     }
 }
 
@@ -507,7 +499,7 @@ fn demo(a: &DemoArgs, verbose: bool) -> Result<()> {
     let train = PulseTrain::multiplexed(rect, w, period, 0.0, &amps)?;
     let t_end = amps.len() as f64 * period;
     let r = n.run(&train, t_end, Record::Steps)?;
-    let f = fig4_panel(&n, &train, t_end, &r.trace.unwrap_or_default());
+    let f = fig4_panel(&train, t_end, &r.trace.unwrap_or_default());
     save(&|p| crate::figures::save(&f, p), "fig4_panel")?;
 
     if !verbose {
