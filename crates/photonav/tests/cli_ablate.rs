@@ -104,10 +104,11 @@ fn csv(p: &Path) -> Vec<std::collections::HashMap<String, String>> {
         .collect()
 }
 
+/// In the order the grid expands: seed by seed.
 const RUNS: [&str; 4] = [
     "h16-T1/seed-0",
-    "h16-T1/seed-1",
     "h8-T2/seed-0",
+    "h16-T1/seed-1",
     "h8-T2/seed-1",
 ];
 

@@ -264,11 +264,12 @@ fn resolve(t: &toml::Table) -> Result<TrainConfig> {
 }
 
 impl Grid {
-    /// Every run (settings in file order, then seeds), with folders under `out`.
+    /// Every run, with folders under `out`: seed by seed, each seed's settings in file
+    /// order, so that a grid stopped part-way has every setting at its first seeds.
     pub fn expand(&self, out: &Path) -> Vec<Run> {
         let mut runs = Vec::new();
-        for s in &self.settings {
-            for &seed in &self.seeds {
+        for &seed in &self.seeds {
+            for s in &self.settings {
                 let mut config = s.config.clone();
                 config.seed = seed;
                 runs.push(Run {
@@ -322,16 +323,16 @@ mod tests {
             ids,
             [
                 (PathBuf::from("OUT/a/seed-3"), 3),
-                (PathBuf::from("OUT/a/seed-1"), 1),
                 (PathBuf::from("OUT/b/seed-3"), 3),
+                (PathBuf::from("OUT/a/seed-1"), 1),
                 (PathBuf::from("OUT/b/seed-1"), 1)
             ]
         );
         // Setting beats overrides, overrides beat the base (default.toml: lr 1e-4).
         assert_eq!(runs[0].config.actor_h1, 32);
-        assert_eq!(runs[2].config.actor_h1, 64);
+        assert_eq!(runs[1].config.actor_h1, 64);
         assert_eq!(
-            (runs[2].config.snn_steps, runs[2].config.constrained),
+            (runs[1].config.snn_steps, runs[1].config.constrained),
             (4, false)
         );
         assert!(runs.iter().all(|r| r.config.total_steps == 1000));
