@@ -1,5 +1,6 @@
 //! Writes a seeded sample Actor model file, for checking other loaders against ours:
-//! `cargo run -p snn --example export_sample -- OUT.safetensors [T] [direct|split-signed]`
+//! `cargo run -p snn --example export_sample -- OUT.safetensors [T] [direct|split-signed]
+//! [LIDAR_CLIP_M]`
 
 use snn::{ActorConfig, InputEncoding, SpikingActor};
 
@@ -14,10 +15,18 @@ fn main() {
     let encoding = args.get(2).map_or(InputEncoding::Direct, |e| {
         InputEncoding::from_name(e).expect("direct or split-signed")
     });
+    let lidar_clip: Option<f32> = args
+        .get(3)
+        .map(|c| c.parse().expect("LIDAR_CLIP_M must be a number of metres"));
     let mut actor = SpikingActor::with_seed(
         ActorConfig {
             steps,
             encoding,
+            lidar_clip,
+            input_scale: lidar_clip.map_or_else(
+                snn::encoding::default_input_scale,
+                snn::encoding::clipped_input_scale,
+            ),
             ..ActorConfig::default()
         },
         7,

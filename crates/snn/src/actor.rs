@@ -28,6 +28,9 @@ pub struct ActorConfig {
     pub encoding: InputEncoding,
     /// Fixed per-feature factor applied to the raw observation (24 values).
     pub input_scale: Vec<f32>,
+    /// LiDAR sector readings are clamped to at most this many metres before scaling
+    /// (`None`: the full range). See [`crate::encoding::scale_row`].
+    pub lidar_clip: Option<f32>,
 }
 
 impl Default for ActorConfig {
@@ -42,6 +45,7 @@ impl Default for ActorConfig {
             constrained: true,
             encoding: InputEncoding::Direct,
             input_scale: default_input_scale(),
+            lidar_clip: None,
         }
     }
 }
@@ -188,7 +192,14 @@ impl SpikingActor {
         let cfg = &self.config;
         let t = cfg.steps;
         c.resize(cfg, batch);
-        encode(obs, batch, &cfg.input_scale, cfg.encoding, &mut c.x);
+        encode(
+            obs,
+            batch,
+            &cfg.input_scale,
+            cfg.lidar_clip,
+            cfg.encoding,
+            &mut c.x,
+        );
         // Direct encoding: the input, and so fc1's current, is the same at every step.
         self.fc1.forward(&c.x, batch, &mut c.i1);
         self.lif1.forward(&c.i1, t, &mut c.s1, &mut c.u1);
@@ -275,7 +286,14 @@ impl SpikingActor {
         let cfg = &self.config;
         let t = cfg.steps;
         let mut x = vec![0.0; cfg.encoding.input_dim()];
-        encode(obs, 1, &cfg.input_scale, cfg.encoding, &mut x);
+        encode(
+            obs,
+            1,
+            &cfg.input_scale,
+            cfg.lidar_clip,
+            cfg.encoding,
+            &mut x,
+        );
         let mut i1 = vec![0.0; cfg.h1];
         self.fc1.forward(&x, 1, &mut i1);
         let (mut s1, mut u1) = (vec![0.0; t * cfg.h1], vec![0.0; t * cfg.h1]);

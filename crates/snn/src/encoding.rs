@@ -7,6 +7,8 @@
 
 /// Width of an observation.
 pub const OBS_DIM: usize = 24;
+/// The LiDAR sector distances in an observation.
+pub const LIDAR: std::ops::Range<usize> = 0..20;
 /// Index of the heading error in an observation.
 pub const HEADING: usize = 21;
 /// Index of the previous angular velocity ω in an observation.
@@ -61,8 +63,40 @@ pub fn default_input_scale() -> Vec<f32> {
     s
 }
 
-/// Scales and encodes `batch` observations (`[batch, 24]`) into `x` (`[batch, input_dim]`).
-pub fn encode(obs: &[f32], batch: usize, scale: &[f32], encoding: InputEncoding, x: &mut [f32]) {
+/// The default scaling for LiDAR readings clamped at `clip` metres: sectors ÷ `clip` (so they
+/// lie in (0, 1]), everything else as [`default_input_scale`].
+pub fn clipped_input_scale(clip: f32) -> Vec<f32> {
+    let mut s = default_input_scale();
+    s[LIDAR].fill(1.0 / clip);
+    s
+}
+
+/// One raw observation row (24 values) through the fixed scaling: each LiDAR sector clamped
+/// to at most `lidar_clip` metres (if given), then every value times its `scale` factor.
+///
+/// Why the clamp: with W ≥ 0 and no biases a neuron's current is a positive sum over
+/// sectors, and unclamped readings (up to 10 m) let the far, irrelevant part of the room
+/// dominate it; clamped, the whole input range describes the near field a collision needs.
+pub fn scale_row(obs: &[f32], scale: &[f32], lidar_clip: Option<f32>, out: &mut [f32]) {
+    for (i, ((r, &v), &s)) in out.iter_mut().zip(obs).zip(scale).enumerate() {
+        let v = match lidar_clip {
+            Some(c) if LIDAR.contains(&i) => v.min(c),
+            _ => v,
+        };
+        *r = v * s;
+    }
+}
+
+/// Scales (see [`scale_row`]) and encodes `batch` observations (`[batch, 24]`) into `x`
+/// (`[batch, input_dim]`).
+pub fn encode(
+    obs: &[f32],
+    batch: usize,
+    scale: &[f32],
+    lidar_clip: Option<f32>,
+    encoding: InputEncoding,
+    x: &mut [f32],
+) {
     let width = encoding.input_dim();
     assert_eq!(
         obs.len(),
@@ -76,9 +110,7 @@ pub fn encode(obs: &[f32], batch: usize, scale: &[f32], encoding: InputEncoding,
     );
     assert_eq!(scale.len(), OBS_DIM, "encode: scale must have 24 values");
     for (o, row) in obs.chunks_exact(OBS_DIM).zip(x.chunks_exact_mut(width)) {
-        for ((r, &v), &s) in row.iter_mut().zip(o).zip(scale) {
-            *r = v * s;
-        }
+        scale_row(o, scale, lidar_clip, &mut row[..OBS_DIM]);
         if encoding == InputEncoding::SplitSigned {
             let (h, w) = (row[HEADING], row[OMEGA]);
             row[HEADING] = h.max(0.0);
@@ -103,6 +135,7 @@ mod tests {
             &obs,
             1,
             &default_input_scale(),
+            None,
             InputEncoding::SplitSigned,
             &mut x,
         );
@@ -115,9 +148,42 @@ mod tests {
             &obs,
             1,
             &default_input_scale(),
+            None,
             InputEncoding::Direct,
             &mut d,
         );
         assert!((d[HEADING] + 0.5).abs() < 1e-6);
+    }
+
+    #[test]
+    fn lidar_clip_clamps_only_the_sectors() {
+        // 0.5 m, 3 m and 10 m readings clamped at 2 m and scaled by 1/2 m: 0.25, 1, 1.
+        let mut obs = vec![10.0; OBS_DIM];
+        obs[0] = 0.5;
+        obs[1] = 3.0;
+        obs[20] = 7.0; // distance to goal: never clamped
+        obs[HEADING] = 3.0;
+        let mut x = vec![0.0; OBS_DIM];
+        encode(
+            &obs,
+            1,
+            &clipped_input_scale(2.0),
+            Some(2.0),
+            InputEncoding::Direct,
+            &mut x,
+        );
+        assert_eq!((x[0], x[1], x[19]), (0.25, 1.0, 1.0));
+        assert!((x[20] - 0.7).abs() < 1e-6, "{}", x[20]);
+        assert!((x[HEADING] - 3.0 / std::f32::consts::PI).abs() < 1e-6);
+        // Without the clamp the same scale passes 3 m through as 1.5.
+        encode(
+            &obs,
+            1,
+            &clipped_input_scale(2.0),
+            None,
+            InputEncoding::Direct,
+            &mut x,
+        );
+        assert_eq!((x[0], x[1], x[19]), (0.25, 1.5, 5.0));
     }
 }

@@ -48,9 +48,10 @@
 //!     meta, W = f.metadata(), [f.get_tensor(f"fc{i}.weight") for i in (1, 2, 3)]
 //! T, beta, vth = int(meta["T"]), float(meta["beta"]), float(meta["v_th"])
 //! scale = torch.tensor([float(v) for v in meta["input_scale"].split(",")])
+//! clip = float(meta.get("lidar_clip", "inf"))  # optional: LiDAR sectors (0..20) clamped
 //!
 //! def actor(obs):                      # obs: [B, 24] raw observations
-//!     x = obs * scale
+//!     x = torch.cat([obs[:, :20].clamp(max=clip), obs[:, 20:]], dim=1) * scale
 //!     if meta["input_encoding"] == "split-signed":  # heading (21) and ω (23) as ± channels
 //!         h, w = x[:, 21:22], x[:, 23:24]
 //!         x = torch.cat([x[:, :21], h.clamp(min=0), x[:, 22:23], w.clamp(min=0),

@@ -12,6 +12,7 @@
 //! | `reset` | `subtract` | reset by subtraction (`v ← v − v_th·s`) |
 //! | `input_encoding` | `direct` | `direct` (in = 24) or `split-signed` (in = 26) |
 //! | `input_scale` | `0.1,…,0.31830987,1,1` | 24 factors applied to the raw observation |
+//! | `lidar_clip` | `2` | optional: LiDAR sectors clamped to ≤ this many metres before scaling (absent: no clamp) |
 //! | `decode` | `tanh(mean_t(fc3(s2)))` | how the action is formed |
 //! | `surrogate` | `arctan` | training surrogate (`arctan` / `fast-sigmoid`) |
 //! | `surrogate_slope` | `2` | its slope α |
@@ -63,6 +64,7 @@ impl SpikingActor {
             ),
         ]
         .into_iter()
+        .chain(c.lidar_clip.map(|m| ("lidar_clip", m.to_string())))
         .map(|(k, v)| (k.to_string(), v))
         .collect()
     }
@@ -146,6 +148,17 @@ impl SpikingActor {
                 &format!("has {} values, expected 24", input_scale.len()),
             ));
         }
+        // Optional (files from before it existed have no clamp).
+        let lidar_clip = match f.metadata.get("lidar_clip") {
+            None => None,
+            Some(_) => {
+                let m = finite("lidar_clip")?;
+                if m <= 0.0 {
+                    return Err(f.bad_meta("lidar_clip", "must be a positive distance in metres"));
+                }
+                Some(m)
+            }
+        };
         // Layer widths come from fc1/fc2; every other shape is then checked against them.
         let in_dim = encoding.input_dim();
         let fc1_shape = f.shape("fc1.weight")?;
@@ -187,6 +200,7 @@ impl SpikingActor {
             constrained,
             encoding,
             input_scale,
+            lidar_clip,
         };
         let fc1 = Dense::from_weights(w1, h1, in_dim, None);
         let fc2 = Dense::from_weights(w2, h2, h1, None);

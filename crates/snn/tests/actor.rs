@@ -193,12 +193,16 @@ fn calibration_reaches_the_target_firing_rate() {
 fn model_file_round_trips_with_metadata() {
     let dir = tempfile::tempdir().unwrap();
     let mut rng = ChaCha8Rng::seed_from_u64(5);
-    for encoding in [InputEncoding::Direct, InputEncoding::SplitSigned] {
+    for (encoding, lidar_clip) in [
+        (InputEncoding::Direct, None),
+        (InputEncoding::SplitSigned, Some(2.5)),
+    ] {
         let cfg = ActorConfig {
             steps: 3,
             beta: 0.75,
             encoding,
             surrogate: Surrogate::FastSigmoid { slope: 5.0 },
+            lidar_clip,
             ..ActorConfig::default()
         };
         let mut actor = SpikingActor::new(cfg.clone(), &mut rng);
@@ -214,6 +218,10 @@ fn model_file_round_trips_with_metadata() {
         assert_eq!(f.meta("input_encoding").unwrap(), encoding.name());
         assert_eq!(f.meta("T").unwrap(), "3");
         assert_eq!(f.meta("reset").unwrap(), "subtract");
+        assert_eq!(
+            f.metadata.get("lidar_clip").map(String::as_str),
+            lidar_clip.map(|_| "2.5")
+        );
     }
 }
 
@@ -256,6 +264,16 @@ fn bad_model_files_are_clear_errors() {
     m.insert("surrogate".into(), "sigmoid".into());
     let e = err(&write("sur.safetensors", &actor.tensors(), &m));
     assert!(e.contains("surrogate") && e.contains("arctan"), "{e}");
+
+    for bad in ["0", "-1", "far"] {
+        let mut m = actor.metadata();
+        m.insert("lidar_clip".into(), bad.into());
+        let e = err(&write("clip.safetensors", &actor.tensors(), &m));
+        assert!(
+            e.contains("clip.safetensors") && e.contains("lidar_clip"),
+            "{e}"
+        );
+    }
 
     let mut t = actor.tensors();
     t.get_mut("fc2.weight").unwrap().1[7] = -0.5;

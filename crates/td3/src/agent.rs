@@ -159,11 +159,13 @@ impl Td3 {
         let critic1 = Critic::new(
             cfg.critic_hidden,
             cfg.resolved_input_scale(),
+            cfg.resolved_lidar_clip(),
             &mut critic_rng,
         );
         let critic2 = Critic::new(
             cfg.critic_hidden,
             cfg.resolved_input_scale(),
+            cfg.resolved_lidar_clip(),
             &mut critic_rng,
         );
         nn::matmul::set_threads(cfg.threads);

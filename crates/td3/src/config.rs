@@ -95,6 +95,10 @@ pub struct TrainConfig {
     /// Fixed per-feature scale of the raw observation (24 values) for Actor and Critics;
     /// empty = LiDAR and distance ÷ 10, heading ÷ π, v and ω × 1.
     pub input_scale: Vec<f32>,
+    /// If > 0, LiDAR sector readings are clamped to at most this many metres before the
+    /// scaling (Actor and Critics), and an empty `input_scale` divides them by it instead of
+    /// 10 m, so they lie in (0, 1]; 0 = no clamp (the paper's input).
+    pub lidar_clip: f32,
     /// If > 0, the training loop calls `Td3::calibrate_actor_firing` on the warm-up
     /// (random-policy) observations before the first update, so each hidden layer starts
     /// firing at this rate; 0 keeps PyTorch's initialisation, which with W ≥ 0 and the default
@@ -158,6 +162,7 @@ impl Default for TrainConfig {
             constrained: true,
             input_encoding: "direct".into(),
             input_scale: Vec::new(),
+            lidar_clip: 0.0,
             init_firing_rate: 0.3,
             critic_hidden: [800, 600],
             threads: 2,
@@ -314,6 +319,13 @@ impl TrainConfig {
                 "must be in [1, 20]",
             ));
         }
+        if !(self.lidar_clip.is_finite() && self.lidar_clip >= 0.0) {
+            return Err(range(
+                "lidar_clip",
+                self.lidar_clip,
+                "must be ≥ 0 m (0 = no clamp)",
+            ));
+        }
         if !self.input_scale.is_empty() && self.input_scale.len() != snn::OBS_DIM {
             return Err(range(
                 "input_scale",
@@ -324,10 +336,19 @@ impl TrainConfig {
         self.actor_config().map(|_| ())
     }
 
-    /// The input scale actually used (the default when `input_scale` is empty).
+    /// The LiDAR clamp of the input stage (`None` when `lidar_clip` is 0).
+    pub fn resolved_lidar_clip(&self) -> Option<f32> {
+        (self.lidar_clip > 0.0).then_some(self.lidar_clip)
+    }
+
+    /// The input scale actually used (the default for the LiDAR clamp when `input_scale`
+    /// is empty).
     pub fn resolved_input_scale(&self) -> Vec<f32> {
         if self.input_scale.is_empty() {
-            snn::encoding::default_input_scale()
+            match self.resolved_lidar_clip() {
+                Some(clip) => snn::encoding::clipped_input_scale(clip),
+                None => snn::encoding::default_input_scale(),
+            }
         } else {
             self.input_scale.clone()
         }
@@ -360,6 +381,7 @@ impl TrainConfig {
             constrained: self.constrained,
             encoding,
             input_scale: self.resolved_input_scale(),
+            lidar_clip: self.resolved_lidar_clip(),
         })
     }
 }
@@ -390,5 +412,29 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("surrogate") && e.contains("arctan"), "{e}");
+        let e = TrainConfig::from_toml_str("lidar_clip = -2.0")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("lidar_clip") && e.contains("≥ 0"), "{e}");
+    }
+
+    #[test]
+    fn lidar_clip_sets_the_clamp_and_the_default_scale() {
+        let off = TrainConfig::default();
+        assert_eq!(off.actor_config().unwrap().lidar_clip, None);
+        assert_eq!(off.resolved_input_scale()[0], 0.1);
+        let on = TrainConfig::from_toml_str("lidar_clip = 2.5").unwrap();
+        let a = on.actor_config().unwrap();
+        assert_eq!(a.lidar_clip, Some(2.5));
+        // Sectors ÷ 2.5 m; goal distance, heading, v, ω as before.
+        assert_eq!(a.input_scale[..20], [0.4; 20]);
+        assert_eq!(a.input_scale[20..], off.resolved_input_scale()[20..]);
+        // An explicit scale wins over the clamp's default.
+        let both = TrainConfig::from_toml_str(&format!(
+            "lidar_clip = 2.5\ninput_scale = {:?}",
+            vec![1.0f32; 24]
+        ))
+        .unwrap();
+        assert_eq!(both.resolved_input_scale(), vec![1.0; 24]);
     }
 }

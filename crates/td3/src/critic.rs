@@ -30,13 +30,21 @@ pub struct Critic {
     pub l3: Dense,
     /// Fixed per-feature factor on the raw observation (24 values, as the Actor's).
     pub input_scale: Vec<f32>,
+    /// LiDAR clamp before the scaling, as the Actor's.
+    pub lidar_clip: Option<f32>,
     cache: Cache,
 }
 
 impl Critic {
-    /// A Critic with hidden widths `[hidden1, hidden2]` (800, 600 in the paper) and
-    /// PyTorch's default initialisation.
-    pub fn new(hidden: [usize; 2], input_scale: Vec<f32>, rng: &mut impl Rng) -> Self {
+    /// A Critic with hidden widths `[hidden1, hidden2]` (800, 600 in the paper), the
+    /// Actor's fixed input stage (`input_scale`, `lidar_clip`) and PyTorch's default
+    /// initialisation.
+    pub fn new(
+        hidden: [usize; 2],
+        input_scale: Vec<f32>,
+        lidar_clip: Option<f32>,
+        rng: &mut impl Rng,
+    ) -> Self {
         assert_eq!(
             input_scale.len(),
             OBS_DIM,
@@ -47,6 +55,7 @@ impl Critic {
             l2: Dense::new(hidden[0] + ACTION_DIM, hidden[1], true, rng),
             l3: Dense::new(hidden[1], 1, true, rng),
             input_scale,
+            lidar_clip,
             cache: Cache::default(),
         }
     }
@@ -76,9 +85,7 @@ impl Critic {
         let h1 = self.l1.out_dim();
         let c = &mut self.cache;
         for (x, o) in c.x.chunks_exact_mut(OBS_DIM).zip(obs.chunks_exact(OBS_DIM)) {
-            for ((x, o), s) in x.iter_mut().zip(o).zip(&self.input_scale) {
-                *x = o * s;
-            }
+            snn::encoding::scale_row(o, &self.input_scale, self.lidar_clip, x);
         }
         self.l1.forward(&c.x, batch, &mut c.z1);
         // x2 = [ReLU(z1), a], row by row.
