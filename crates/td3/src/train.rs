@@ -298,16 +298,21 @@ impl Trainer {
             }
         }
 
-        // 5. Evaluate every `eval_every` steps on fixed episodes with goals anywhere.
+        // 5. Evaluate every `eval_every` steps on fresh episodes with goals anywhere.
         if self.step.is_multiple_of(self.cfg.eval_every) || self.finished() {
             return Ok(Some(self.end_epoch()?));
         }
         Ok(None)
     }
 
-    /// Evaluation on the full task: the same `eval_episodes` episodes every epoch.
+    /// Evaluation on the full task: `eval_episodes` episodes, new ones every epoch (seeded
+    /// by the run's seed and the epoch number).
+    ///
+    /// Why new ones: replaying one fixed set every epoch made the last-20% summary flatter
+    /// the policy (seed 0 at 250k steps: 77% on its 10 fixed episodes, 65% on 100 fresh ones).
     pub fn evaluate(&mut self) -> Result<EvalSummary, TrainError> {
-        let mut env = Env::new(self.eval_scenario.clone(), self.cfg.seed ^ EVAL_SEED);
+        let seed = (self.cfg.seed ^ EVAL_SEED).wrapping_add(self.epoch << 32);
+        let mut env = Env::new(self.eval_scenario.clone(), seed);
         Ok(evaluate(
             &mut self.agent.actor,
             &mut env,
