@@ -1,5 +1,6 @@
-//! The fixed input stage of the Actor: per-feature scaling, then either direct encoding or
-//! splitting the two signed features into non-negative channel pairs.
+//! The fixed input stage of the Actor (and of the Critics): an optional clamp of the LiDAR
+//! sectors, per-feature scaling, then either direct encoding or splitting the two signed
+//! features into non-negative channel pairs.
 //!
 //! Observation layout (24 values, raw units): `[0..20)` LiDAR sector distances (m, right to
 //! left), `20` distance to goal (m), `21` heading error (rad, [−π, π]), `22` previous v

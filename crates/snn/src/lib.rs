@@ -1,7 +1,7 @@
 //! `snn`: the spiking Actor of photonav.
 //!
 //! ```text
-//! x  = encode(scale ⊙ obs)                          fixed input stage (see `encoding`)
+//! x  = encode(scale ⊙ clamp_lidar(obs))             fixed input stage (see `encoding`)
 //! I1 = fc1(x)                                        Linear(in → h1), no bias, W ≥ 0
 //! for t in 0..T:                                     direct encoding: same x every step
 //!     s1_t = LIF1(I1)                                v ← β·v + I; s = H(v − V_th); v ← v − V_th·s
