@@ -19,7 +19,8 @@ fn learns_to_navigate_the_empty_room() {
     let mut trainer = Trainer::new(cfg, scenario.clone()).unwrap();
     // The Actor of the best evaluation epoch (the latest among ties), much as `photonav
     // train` keeps best.safetensors; the test episodes below are new to it. One run measured
-    // 100% on epochs 35k–55k and 80% on the last (88% on the test) with the final Actor.
+    // 100% on epochs 35k–55k and 80% on the last: 88% on the test with the final Actor, 93%
+    // with the best-epoch one (12 min on 2 shared cores).
     let mut best = (-1.0, trainer.agent.actor.clone());
     while !trainer.finished() {
         if let Some(m) = trainer.step().unwrap() {
