@@ -1,19 +1,11 @@
 //! `photonav ablate` end to end on a tiny grid: expansion, parallel runs, skip and resume,
 //! aggregation of hand-made metrics, the Slurm manifest and script run locally, bad grids.
 
+mod common;
+
+use common::{EXE, ROOT, photonav};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
-
-const ROOT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
-const EXE: &str = env!("CARGO_BIN_EXE_photonav");
-
-fn photonav(args: &[&str]) -> Output {
-    Command::new(EXE)
-        .args(args)
-        .current_dir(ROOT)
-        .output()
-        .unwrap()
-}
 
 fn ok(o: &Output) -> String {
     assert!(

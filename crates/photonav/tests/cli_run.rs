@@ -1,15 +1,9 @@
 //! `photonav run` and `photonav report` as a newcomer runs them.
 
-use std::path::Path;
-use std::process::{Command, Output};
+mod common;
 
-fn photonav(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_photonav"))
-        .args(args)
-        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
-        .output()
-        .unwrap()
-}
+use common::photonav;
+use std::path::Path;
 
 #[test]
 fn run_writes_everything_it_promises() {

@@ -1,15 +1,10 @@
 //! `photonav train`, `--resume`, `eval` and `act` on a tiny setting.
 
-use std::path::Path;
-use std::process::{Command, Output};
+mod common;
 
-fn photonav(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_photonav"))
-        .args(args)
-        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
-        .output()
-        .unwrap()
-}
+use common::photonav;
+use std::path::Path;
+use std::process::Output;
 
 fn ok(o: &Output) -> String {
     assert!(
