@@ -62,6 +62,33 @@ impl DeviceChoice {
     }
 }
 
+/// The neuron driven by rectangular pulses of `width_ps`, one every `period_ns`, with the
+/// given peak photon numbers: per pulse, whether it spiked (`photonav laser respond`).
+pub fn respond(
+    device: &DeviceChoice,
+    width_ps: f64,
+    period_ns: f64,
+    amplitudes: &[f64],
+) -> Result<(Neuron, Vec<dfbsa::neuron::PulseResponse>)> {
+    let n = device.neuron()?;
+    if !(width_ps.is_finite() && width_ps > 0.0) {
+        bail!("--width-ps = {width_ps} must be > 0");
+    }
+    let (width, period) = (width_ps * 1e-12, period_ns * 1e-9);
+    if !(period.is_finite() && period > width) {
+        bail!("--period-ns = {period_ns} must be > the pulse width ({width_ps} ps)");
+    }
+    if amplitudes.is_empty() {
+        bail!("--amplitudes: give at least one amplitude");
+    }
+    if let Some(v) = amplitudes.iter().find(|v| !(v.is_finite() && **v >= 0.0)) {
+        bail!("--amplitudes: {v} must be >= 0 (photons)");
+    }
+    let train = PulseTrain::multiplexed(PulseShape::Rectangular, width, period, 0.0, amplitudes)?;
+    let r = n.respond(&train, amplitudes.len() as f64 * period)?;
+    Ok((n, r))
+}
+
 /// The demo figures' settings.
 #[derive(Clone, Debug)]
 pub struct DemoOptions {

@@ -11,6 +11,7 @@
 //! | [`worlds`] | generated benchmark worlds (BARN-style clutter) written as scenario files |
 //! | [`coinfer`] | co-inference on the laser array, noise sweeps, lab export |
 //! | [`laser`] | the laser neuron's demo figures and speed workload |
+//! | [`input_csv`] | observation and action rows from CSV files (`photonav act`, `sim`) |
 //! | [`ablation`] | grids of settings × seeds, run here or on Slurm, aggregated |
 //! | [`report`] | `report.md` / `report.html`: sections, figures, provenance |
 //! | [`regenerate`] | the report of any run folder again, from its files |
@@ -23,6 +24,7 @@ pub mod ablation;
 pub mod coinfer;
 pub mod eval;
 pub mod figures;
+pub mod input_csv;
 pub mod laser;
 pub mod metrics_csv;
 pub mod regenerate;

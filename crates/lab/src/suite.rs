@@ -136,6 +136,45 @@ pub struct SuiteReport {
     pub total: SuiteMetrics,
 }
 
+impl SuiteReport {
+    /// The report as a text table: one row per file, then the total.
+    pub fn table(&self) -> String {
+        let pct = |x: f64| format!("{:.1}%", 100.0 * x);
+        let opt = |x: Option<f64>| x.map_or("-".to_string(), |v| format!("{v:.2}"));
+        let mut t = format!(
+            "{:<40} {:>5} {:>8} {:>9} {:>8} {:>9} {:>9} {:>7} {:>6}\n",
+            "file",
+            "eps",
+            "success",
+            "collision",
+            "timeout",
+            "time (s)",
+            "path (m)",
+            "T_opt",
+            "BARN"
+        );
+        let rows = self
+            .files
+            .iter()
+            .map(|f| (f.file.display().to_string(), &f.metrics));
+        for (name, m) in rows.chain([("total".to_string(), &self.total)]) {
+            t += &format!(
+                "{:<40} {:>5} {:>8} {:>9} {:>8} {:>9} {:>9} {:>7.2} {:>6.3}\n",
+                name,
+                m.episodes,
+                pct(m.success_rate),
+                pct(m.collision_rate),
+                pct(m.timeout_rate),
+                opt(m.time_to_goal_s),
+                opt(m.path_length_m),
+                m.t_opt_s,
+                m.barn_score
+            );
+        }
+        t
+    }
+}
+
 /// Expands files, folders (their `*.toml`, sorted) and glob patterns into scenario files.
 pub fn expand_paths(paths: &[PathBuf]) -> Result<Vec<PathBuf>> {
     let mut out = Vec::new();

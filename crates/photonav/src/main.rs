@@ -43,6 +43,8 @@ enum Command {
     Ablate(cmd::ablate::AblateArgs),
     /// Co-inference: the Actor's layer 2 on the simulated DFB-SA laser array; sweep, export, score.
     Coinfer(cmd::coinfer::CoinferArgs),
+    /// ROS 2 over Zenoh: drive a robot with the Actor, serve the world as a robot, a router.
+    Ros(cmd::ros::RosArgs),
 }
 
 fn main() {
@@ -61,6 +63,7 @@ fn main() {
         Some(Command::Worlds(a)) => cmd::worlds::run(&a),
         Some(Command::Ablate(a)) => cmd::ablate::run(&a),
         Some(Command::Coinfer(a)) => cmd::coinfer::run(&a),
+        Some(Command::Ros(a)) => cmd::ros::run(&a),
         None => cmd::run::run(None),
     };
     if let Err(e) = result {

@@ -45,6 +45,36 @@ pub enum JobEvent<'a> {
     },
 }
 
+/// `Ok` when every job finished; otherwise an error listing the failed runs (with their
+/// logs) or counting the unfinished ones, which the same command continues.
+pub fn summarize(jobs: &[Job], outcomes: &[Outcome]) -> Result<()> {
+    let failed: Vec<String> = jobs
+        .iter()
+        .zip(outcomes)
+        .filter_map(|(j, o)| match o {
+            Outcome::Failed(why) => Some(format!(
+                "  {} ({why}; log {})",
+                j.id,
+                j.dir.join(LOG_FILE).display()
+            )),
+            _ => None,
+        })
+        .collect();
+    let pending = outcomes
+        .iter()
+        .filter(|o| matches!(o, Outcome::Interrupted | Outcome::NotStarted))
+        .count();
+    if !failed.is_empty() {
+        anyhow::bail!("{} runs failed:\n{}", failed.len(), failed.join("\n"));
+    }
+    if pending > 0 {
+        anyhow::bail!(
+            "stopped with {pending} runs unfinished: rerun the same command to continue them"
+        );
+    }
+    Ok(())
+}
+
 /// Runs `jobs` with `exe train …`, `parallel` at a time, each logging to its `train.log`;
 /// one failure does not stop the others. Once `stop` is set no new job starts, and each
 /// running child gets one SIGTERM and is waited for (it exits with its last epoch saved).

@@ -3,6 +3,7 @@
 //! drive files for a lab.
 
 mod plots;
+pub mod text;
 
 use crate::runs::{new_run_dir, write_atomic};
 use anyhow::{Context, Result};

@@ -114,29 +114,7 @@ pub fn run(args: &AblateArgs) -> Result<()> {
     let outcomes = execute_with_bar(&exe, &jobs, args.jobs, &stop, args.quiet);
     collect(out)?;
 
-    let failed: Vec<String> = jobs
-        .iter()
-        .zip(&outcomes)
-        .filter_map(|(j, o)| match o {
-            Outcome::Failed(why) => Some(format!(
-                "  {} ({why}; log {})",
-                j.id,
-                j.dir.join(LOG_FILE).display()
-            )),
-            _ => None,
-        })
-        .collect();
-    let pending = outcomes
-        .iter()
-        .filter(|o| matches!(o, Outcome::Interrupted | Outcome::NotStarted))
-        .count();
-    if !failed.is_empty() {
-        bail!("{} runs failed:\n{}", failed.len(), failed.join("\n"));
-    }
-    if pending > 0 {
-        bail!("stopped with {pending} runs unfinished: rerun the same command to continue them");
-    }
-    Ok(())
+    lab::ablation::local::summarize(&jobs, &outcomes)
 }
 
 /// Runs the jobs with a bar of finished runs (or one line per run when quiet).

@@ -5,10 +5,10 @@
 //! `{"action":[a0,a1],"layer2_current":[…],"layer2_spikes":[…]}`; the layer-2 arrays hold
 //! `T × H2` values, time-major (exactly H2 when T = 1), spikes as 0/1.
 
-use anyhow::{Context, Result, bail};
-use snn::{OBS_DIM, SpikingActor};
+use anyhow::{Context, Result};
+use snn::SpikingActor;
 use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 /// Arguments of `photonav act`.
 #[derive(clap::Args)]
@@ -31,7 +31,7 @@ pub fn run(args: &ActArgs) -> Result<()> {
     let mut actor = SpikingActor::load(&args.model)?;
     let text = limits::read_to_string(&args.obs)
         .with_context(|| format!("cannot read {}", args.obs.display()))?;
-    let rows = parse_obs_csv(&text, &args.obs)?;
+    let rows = lab::input_csv::parse_obs_csv(&text, &args.obs)?;
     let mut out = std::io::BufWriter::new(std::io::stdout().lock());
     if !args.json {
         writeln!(
@@ -69,89 +69,4 @@ pub fn run(args: &ActArgs) -> Result<()> {
     }
     out.flush()?;
     Ok(())
-}
-
-/// Parses observation rows: 24 comma-separated finite numbers per line. Blank lines are
-/// skipped; a first line that is not all numbers is taken as a header. Errors name the file
-/// and line.
-pub fn parse_obs_csv(text: &str, path: &Path) -> Result<Vec<[f32; OBS_DIM]>> {
-    let mut rows = Vec::new();
-    let mut first = true;
-    let mut reader = csv::ReaderBuilder::new()
-        .has_headers(false)
-        .flexible(true)
-        .trim(csv::Trim::All)
-        .from_reader(text.as_bytes());
-    for record in reader.records() {
-        let record = record.with_context(|| format!("{}: not CSV", path.display()))?;
-        if record.iter().all(str::is_empty) {
-            continue;
-        }
-        let fields: Vec<&str> = record.iter().collect();
-        let values: Vec<Option<f32>> = fields.iter().map(|f| f.parse::<f32>().ok()).collect();
-        let is_first = std::mem::replace(&mut first, false);
-        if is_first && values.iter().any(Option::is_none) {
-            continue; // header
-        }
-        let line = record.position().map_or(0, csv::Position::line);
-        let at = format!("{}:{line}", path.display());
-        if fields.len() != OBS_DIM {
-            bail!(
-                "{at}: expected {OBS_DIM} comma-separated values, found {}",
-                fields.len()
-            );
-        }
-        let mut row = [0.0; OBS_DIM];
-        for (k, (v, f)) in values.iter().zip(&fields).enumerate() {
-            match v {
-                Some(x) if x.is_finite() => row[k] = *x,
-                _ => bail!("{at}: value {} ({f:?}) is not a finite number", k + 1),
-            }
-        }
-        rows.push(row);
-    }
-    if rows.is_empty() {
-        bail!("{}: no observation rows", path.display());
-    }
-    Ok(rows)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn row(v: f32) -> String {
-        vec![v.to_string(); OBS_DIM].join(",")
-    }
-
-    #[test]
-    fn header_optional_blank_lines_skipped() {
-        let p = Path::new("o.csv");
-        let header: Vec<String> = (0..OBS_DIM).map(|i| format!("x{i}")).collect();
-        let text = format!("{}\n{}\n\n{}\n", header.join(","), row(1.5), row(-0.25));
-        let rows = parse_obs_csv(&text, p).unwrap();
-        assert_eq!(rows.len(), 2);
-        assert_eq!((rows[0][0], rows[1][23]), (1.5, -0.25));
-        assert_eq!(parse_obs_csv(&row(2.0), p).unwrap().len(), 1);
-    }
-
-    #[test]
-    fn bad_rows_name_file_and_line() {
-        let p = Path::new("obs.csv");
-        let e = parse_obs_csv(&format!("{}\n1,2,3\n", row(1.0)), p)
-            .unwrap_err()
-            .to_string();
-        assert!(e.contains("obs.csv:2") && e.contains("found 3"), "{e}");
-        let mut bad = vec!["1".to_string(); OBS_DIM];
-        bad[4] = "abc".into();
-        let e = parse_obs_csv(&format!("{}\n{}\n", row(1.0), bad.join(",")), p)
-            .unwrap_err()
-            .to_string();
-        assert!(
-            e.contains("obs.csv:2") && e.contains("value 5") && e.contains("abc"),
-            "{e}"
-        );
-        let e = parse_obs_csv("a,b\n\n", p).unwrap_err().to_string();
-        assert!(e.contains("no observation rows"), "{e}");
-    }
 }

@@ -3,7 +3,6 @@
 
 use anyhow::Result;
 use lab::coinfer::{CoinferOptions, SweepOptions, TaskOptions};
-use serde_json::json;
 use std::path::PathBuf;
 
 /// Arguments of `photonav coinfer` (with no subcommand: the co-inference run itself).
@@ -98,48 +97,11 @@ fn run_offline(a: &RunArgs) -> Result<()> {
         margin: a.margin,
         out: a.out.clone(),
     })?;
-    let s = st.score;
     if a.json {
-        println!("{}", serde_json::to_string(&s)?);
-        return Ok(());
+        println!("{}", serde_json::to_string(&st.score)?);
+    } else {
+        println!("{}", lab::coinfer::text::study_text(&st));
     }
-    println!(
-        "{}: {} samples × {} channels = {} channel-samples; {} mismatches ({:.3}%): {} extra, {} missed",
-        st.label,
-        s.samples,
-        s.channels,
-        s.samples * s.channels,
-        s.mismatches,
-        100.0 * s.error_rate,
-        s.false_positives,
-        s.false_negatives
-    );
-    println!(
-        "{} channel-samples within ±{:.1}% of V_th; noise {}{}",
-        st.near_threshold,
-        100.0 * st.margin,
-        st.noise,
-        if st.noise_is_none {
-            " (the ideal array: a consistency check, not a lab prediction)"
-        } else {
-            ""
-        }
-    );
-    println!("mismatches by |u − V_th| / V_th:");
-    for b in &st.error_by_margin.bins {
-        println!(
-            "  {:>14}: {:5} of {:6}",
-            lab::coinfer::margin_label(b.lo, b.hi),
-            b.mismatches,
-            b.samples
-        );
-    }
-    let e = &st.energy;
-    println!(
-        "photonic {:.2} ps, {:.3} nJ per inference; CPU Actor {:.1} µs per inference",
-        e.latency_ps, e.energy_nj_per_inference, e.cpu_us_per_inference
-    );
-    println!("wrote {}", st.dir.display());
     Ok(())
 }
 
@@ -188,80 +150,8 @@ fn run_sweep(a: &SweepArgs) -> Result<()> {
         seed: a.seed,
         out: a.out.clone(),
     })?;
-    for p in &st.points {
-        let cal = if p.calibration == coinfer::Calibration::Shared {
-            "shared"
-        } else {
-            "per-device"
-        };
-        match (&p.score, a.json) {
-            (Ok(s), true) => println!(
-                "{}",
-                json!({"kind": p.kind, "value": p.value, "calibration": cal, "score": s})
-            ),
-            (Err(e), true) => println!(
-                "{}",
-                json!({"kind": p.kind, "value": p.value, "calibration": cal, "error": e})
-            ),
-            (Ok(s), false) => println!(
-                "{:9} {:6} {:10}: {:5} mismatches, {:.3}%",
-                p.kind,
-                p.value,
-                cal,
-                s.mismatches,
-                100.0 * s.error_rate
-            ),
-            (Err(e), false) => println!("{:9} {:6} {:10}: {e}", p.kind, p.value, cal),
-        }
-    }
-    for p in &st.levels {
-        match (&p.score, a.json) {
-            (Ok(s), true) => println!(
-                "{}",
-                json!({"kind": "level", "value": p.level, "noise": st.noise, "seeds": p.seeds,
-                       "score": s, "band_rel": p.band_rel, "error_by_margin": p.by_margin})
-            ),
-            (Err(e), true) => println!(
-                "{}",
-                json!({"kind": "level", "value": p.level, "noise": st.noise, "error": e})
-            ),
-            (Ok(s), false) => println!(
-                "level {:5} ({}): {:5} mismatches of {}, {:.4}% (firing band ±{:.3}% of the 50% point)",
-                p.level,
-                st.noise,
-                s.mismatches,
-                s.samples * s.channels,
-                100.0 * s.error_rate,
-                100.0 * p.band_rel
-            ),
-            (Err(e), false) => println!("level {:5}: {e}", p.level),
-        }
-    }
-    for p in &st.paper {
-        if a.json {
-            println!(
-                "{}",
-                json!({"kind": "paper_level", "task": p.task, "paper_rate": p.rate, "level": p.level})
-            );
-        } else {
-            match p.level {
-                Some(l) => println!(
-                    "{} reaches the paper's {} rate ({:.3}%) at level {l:.3}",
-                    st.label,
-                    p.task,
-                    100.0 * p.rate
-                ),
-                None => println!(
-                    "{} does not cross the paper's {} rate ({:.3}%) between the levels swept",
-                    st.label,
-                    p.task,
-                    100.0 * p.rate
-                ),
-            }
-        }
-    }
-    if !a.json {
-        println!("wrote {}", st.dir.display());
+    for line in lab::coinfer::text::sweep_lines(&st, a.json) {
+        println!("{line}");
     }
     Ok(())
 }

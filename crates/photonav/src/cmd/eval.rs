@@ -176,29 +176,6 @@ fn suite(args: &EvalArgs) -> Result<()> {
         println!("{}", serde_json::to_string(&report)?);
         return Ok(());
     }
-    let pct = |x: f64| format!("{:.1}%", 100.0 * x);
-    let opt = |x: Option<f64>| x.map_or("-".to_string(), |v| format!("{v:.2}"));
-    println!(
-        "{:<40} {:>5} {:>8} {:>9} {:>8} {:>9} {:>9} {:>7} {:>6}",
-        "file", "eps", "success", "collision", "timeout", "time (s)", "path (m)", "T_opt", "BARN"
-    );
-    let row = |name: &str, m: &lab::suite::SuiteMetrics| {
-        println!(
-            "{:<40} {:>5} {:>8} {:>9} {:>8} {:>9} {:>9} {:>7.2} {:>6.3}",
-            name,
-            m.episodes,
-            pct(m.success_rate),
-            pct(m.collision_rate),
-            pct(m.timeout_rate),
-            opt(m.time_to_goal_s),
-            opt(m.path_length_m),
-            m.t_opt_s,
-            m.barn_score
-        )
-    };
-    for f in &report.files {
-        row(&f.file.display().to_string(), &f.metrics);
-    }
-    row("total", &report.total);
+    print!("{}", report.table());
     Ok(())
 }

@@ -1,7 +1,7 @@
 //! `photonav laser`: the DFB-SA laser neuron (Yamada model) from the command line.
 
 use anyhow::{Result, bail};
-use dfbsa::{Bias, DeviceFile, DeviceParams, Neuron, PulseShape, PulseTrain};
+use dfbsa::{Bias, DeviceFile, DeviceParams, Neuron, PulseShape};
 use lab::laser::DeviceChoice;
 use serde_json::json;
 use std::path::PathBuf;
@@ -153,25 +153,7 @@ pub fn run(args: &LaserArgs) -> Result<()> {
 }
 
 fn respond(a: &RespondArgs) -> Result<()> {
-    let n = a.device.neuron()?;
-    let width = width_s(a.width_ps)?;
-    let period = a.period_ns * 1e-9;
-    if !(period.is_finite() && period > width) {
-        bail!(
-            "--period-ns = {} must be > the pulse width ({} ps)",
-            a.period_ns,
-            a.width_ps
-        );
-    }
-    if a.amplitudes.is_empty() {
-        bail!("--amplitudes: give at least one amplitude");
-    }
-    if let Some(v) = a.amplitudes.iter().find(|v| !(v.is_finite() && **v >= 0.0)) {
-        bail!("--amplitudes: {v} must be >= 0 (photons)");
-    }
-    let train =
-        PulseTrain::multiplexed(PulseShape::Rectangular, width, period, 0.0, &a.amplitudes)?;
-    let r = n.respond(&train, a.amplitudes.len() as f64 * period)?;
+    let (n, r) = lab::laser::respond(&a.device.choice(), a.width_ps, a.period_ns, &a.amplitudes)?;
     if a.json {
         let pulses: Vec<_> = r
             .iter()

@@ -11,6 +11,7 @@ pub mod eval;
 pub mod laser;
 pub mod render;
 pub mod report;
+pub mod ros;
 pub mod run;
 pub mod sim;
 pub mod train;
@@ -41,4 +42,26 @@ pub fn counter(total: u64, label: &str, quiet: bool) -> indicatif::ProgressBar {
         .expect("valid template"),
     );
     bar
+}
+
+/// Parses `n` comma-separated numbers for flag `name` (`--start x,y,yaw`, `--goal x,y`).
+pub fn parse_numbers<const N: usize>(name: &str, text: &str) -> anyhow::Result<[f64; N]> {
+    let parts: Vec<&str> = text.split(',').map(str::trim).collect();
+    if parts.len() != N {
+        anyhow::bail!(
+            "--{name} expects {N} comma-separated numbers, got {:?}",
+            text
+        );
+    }
+    let mut out = [0.0; N];
+    for (o, p) in out.iter_mut().zip(&parts) {
+        *o = p
+            .parse::<f64>()
+            .ok()
+            .filter(|v| v.is_finite())
+            .ok_or_else(|| {
+                anyhow::anyhow!("--{name}: {p:?} is not a finite number (in {text:?})")
+            })?;
+    }
+    Ok(out)
 }

@@ -1,9 +1,9 @@
 //! `photonav sim`: replay an action file in a scenario, one JSON line per step.
 
-use anyhow::{Context, Result, bail};
+use anyhow::Result;
 use lab::figures::world::EpisodePicture;
 use navsim::{Env, Pose, Scenario, geometry::Vec2};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 /// Arguments of `photonav sim`.
 #[derive(clap::Args)]
@@ -33,81 +33,12 @@ pub struct SimArgs {
     pub plot: Option<PathBuf>,
 }
 
-/// Parses `n` comma-separated numbers for flag `name`.
-pub fn parse_numbers<const N: usize>(name: &str, text: &str) -> Result<[f64; N]> {
-    let parts: Vec<&str> = text.split(',').map(str::trim).collect();
-    if parts.len() != N {
-        bail!(
-            "--{name} expects {N} comma-separated numbers, got {:?}",
-            text
-        );
-    }
-    let mut out = [0.0; N];
-    for (o, p) in out.iter_mut().zip(&parts) {
-        *o = p
-            .parse::<f64>()
-            .ok()
-            .filter(|v| v.is_finite())
-            .with_context(|| format!("--{name}: {p:?} is not a finite number (in {text:?})"))?;
-    }
-    Ok(out)
-}
-
-/// Reads an action CSV: rows of `a0,a1`, an optional header, blank lines skipped.
-pub fn read_actions(path: &Path) -> Result<Vec<[f64; 2]>> {
-    let text = limits::read_to_string(path)
-        .with_context(|| format!("cannot read action file {}", path.display()))?;
-    let mut out = Vec::new();
-    let mut first = true;
-    let mut reader = csv::ReaderBuilder::new()
-        .has_headers(false)
-        .flexible(true)
-        .trim(csv::Trim::All)
-        .comment(Some(b'#'))
-        .from_reader(text.as_bytes());
-    for record in reader.records() {
-        let record = record.with_context(|| format!("{}: not CSV", path.display()))?;
-        if record.iter().all(str::is_empty) {
-            continue;
-        }
-        let nums: Option<Vec<f64>> = record.iter().map(|c| c.parse::<f64>().ok()).collect();
-        let may_be_header = std::mem::replace(&mut first, false);
-        match nums {
-            // The Env would clamp an out-of-range action silently; a file that asks for
-            // more than the robot can do is a mistake to report.
-            Some(v) if v.len() == 2 && v.iter().all(|x| (-1.0..=1.0).contains(x)) => {
-                out.push([v[0], v[1]])
-            }
-            Some(v) if v.len() == 2 && v.iter().all(|x| x.is_finite()) => bail!(
-                "{}: line {}: actions must lie in [-1, 1], got {:?}",
-                path.display(),
-                record.position().map_or(0, csv::Position::line),
-                record.iter().collect::<Vec<_>>().join(",")
-            ),
-            None if may_be_header => continue, // header row
-            _ => bail!(
-                "{}: line {}: expected two finite numbers `a0,a1`, got {:?}",
-                path.display(),
-                record.position().map_or(0, csv::Position::line),
-                record.iter().collect::<Vec<_>>().join(",")
-            ),
-        }
-    }
-    if out.is_empty() {
-        bail!(
-            "{}: no actions (expected rows `a0,a1`, each in [-1, 1])",
-            path.display()
-        );
-    }
-    Ok(out)
-}
-
 /// Runs `photonav sim`.
 pub fn run(args: &SimArgs) -> Result<()> {
     let scenario = Scenario::from_file(&args.scenario)?;
-    let [x, y, yaw] = parse_numbers::<3>("start", &args.start)?;
-    let [gx, gy] = parse_numbers::<2>("goal", &args.goal)?;
-    let actions = read_actions(&args.actions)?;
+    let [x, y, yaw] = super::parse_numbers::<3>("start", &args.start)?;
+    let [gx, gy] = super::parse_numbers::<2>("goal", &args.goal)?;
+    let actions = lab::input_csv::read_actions(&args.actions)?;
     let mut env = Env::new(scenario, args.seed.unwrap_or(0));
     env.reset_to(Pose::new(x, y, yaw), Vec2::new(gx, gy), args.seed.is_some())?;
 
