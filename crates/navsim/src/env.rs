@@ -10,7 +10,7 @@ use crate::geometry::{Vec2, wrap_angle};
 use crate::lidar::Lidar;
 use crate::robot::{Pose, action_to_velocity, integrate};
 use crate::scenario::Scenario;
-use crate::world::World;
+use crate::world::{BroadPhase, World};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -131,6 +131,11 @@ impl Env {
     /// The world as it stands now.
     pub fn world(&self) -> &World {
         &self.world
+    }
+
+    /// Chooses how ray casts and clearances find their shapes (same numbers either way).
+    pub fn set_broad_phase(&mut self, broad_phase: BroadPhase) {
+        self.world.set_broad_phase(broad_phase);
     }
 
     /// The LiDAR.

@@ -96,18 +96,22 @@ pub struct Rect {
     pub angle: f64,
     cos: f64,
     sin: f64,
+    /// `half.norm()`, kept: culling asks for it on every scan.
+    bound: f64,
 }
 
 impl Rect {
     /// A rectangle of full `size` centred at `center`, rotated by `angle` radians.
     pub fn new(center: Vec2, size: Vec2, angle: f64) -> Self {
         let (sin, cos) = angle.sin_cos();
+        let half = size * 0.5;
         Self {
             center,
-            half: size * 0.5,
+            half,
             angle,
             cos,
             sin,
+            bound: half.norm(),
         }
     }
 
@@ -138,6 +142,25 @@ impl Rect {
             .map(|(x, y)| self.center + Vec2::new(x, y).rotate(self.cos, self.sin))
     }
 
+    /// The two corners that bound the rectangle's outline as seen from a point whose
+    /// position in the rectangle's frame is `local` (see [`Rect::to_local`]), or `None`
+    /// when the point is inside or on the boundary. Every other corner lies within the
+    /// angle these two subtend from the point.
+    pub fn silhouette(&self, local: Vec2) -> Option<[Vec2; 2]> {
+        let (hx, hy) = (self.half.x, self.half.y);
+        let (sx, sy) = (local.x.signum(), local.y.signum());
+        let (out_x, out_y) = (local.x.abs() > hx, local.y.abs() > hy);
+        let pair = match (out_x, out_y) {
+            // Beyond a corner: the two corners beside the nearest one.
+            (true, true) => [(sx * hx, -sy * hy), (-sx * hx, sy * hy)],
+            // Facing a side: that side's ends.
+            (true, false) => [(sx * hx, hy), (sx * hx, -hy)],
+            (false, true) => [(hx, sy * hy), (-hx, sy * hy)],
+            (false, false) => return None,
+        };
+        Some(pair.map(|(x, y)| self.center + Vec2::new(x, y).rotate(self.cos, self.sin)))
+    }
+
     /// Signed distance from `p` to the boundary: positive outside, negative inside.
     pub fn signed_distance(&self, p: Vec2) -> f64 {
         let l = self.to_local(p);
@@ -155,7 +178,7 @@ impl Rect {
 
     /// Radius of the circle around the centre that holds the rectangle.
     pub fn bounding_radius(&self) -> f64 {
-        self.half.norm()
+        self.bound
     }
 }
 
@@ -217,6 +240,17 @@ impl Shape {
             Shape::Rect(r) => ray_rect_local(r.to_local(origin), r.dir_to_local(dir), r.half),
             Shape::Disc(d) => ray_disc(origin - d.center, dir, d.radius),
         }
+    }
+}
+
+/// One ray against one shape, computed exactly as the LiDAR's culled cast does it (`inv`
+/// is `1/dir` componentwise), so every broad phase gives the same bits.
+#[inline]
+pub(crate) fn shape_hit(shape: &Shape, p: Vec2, dir: Vec2, inv: Vec2) -> Option<f64> {
+    match shape {
+        Shape::Rect(r) if r.is_axis_aligned() => ray_rect_inv(r.to_local(p), inv, r.half),
+        Shape::Rect(r) => ray_rect_local(r.to_local(p), r.dir_to_local(dir), r.half),
+        Shape::Disc(d) => ray_disc(p - d.center, dir, d.radius),
     }
 }
 

@@ -24,6 +24,7 @@
 
 pub mod barn;
 pub mod baseline;
+mod broad;
 mod dynamic;
 mod env;
 pub mod episode;
@@ -49,4 +50,4 @@ pub use scenario::{
     DynamicSpec, EpisodeSpec, LidarSpec, ObstacleSpec, RandomBoxesSpec, RobotSpec, Scenario,
     ScenarioSpec, TaskSpec, WorldSpec,
 };
-pub use world::World;
+pub use world::{BroadPhase, GRID_MIN_SHAPES, World};

@@ -6,17 +6,35 @@
 //! `[range_min, range_max]`, and `range_max` when nothing is hit.
 //!
 //! Speed comes from culling, not approximation: for each shape only the rays inside the
-//! angle it subtends (plus one ray of margin) are tested, and each test is exact.
+//! angle it subtends (plus one ray of margin) are tested, and each test is exact. In
+//! cluttered worlds a uniform grid over the static shapes ([`crate::broad`]) instead lets
+//! each ray test only the shapes in the cells it crosses before its first hit. Both give
+//! the bits of testing every ray against every shape ([`BroadPhase::BruteForce`]).
 
 use crate::geometry::{
-    Shape, Vec2, fast_atan2, ray_disc, ray_rect_inv, ray_rect_local, wrap_angle,
+    Shape, Vec2, fast_atan2, ray_disc, ray_rect_inv, ray_rect_local, shape_hit, wrap_angle,
 };
 use crate::robot::Pose;
 use crate::scenario::LidarSpec;
-use crate::world::World;
+use crate::world::{BroadPhase, World};
 use rand::Rng;
 use rand_distr::{Distribution, Normal};
 use std::f64::consts::{PI, TAU};
+
+/// `x.floor()` for `|x| < 1e15`, without the library call that `floor` costs on the
+/// baseline x86-64 target.
+#[inline]
+fn floor_small(x: f64) -> f64 {
+    let t = x as i64 as f64;
+    if t > x { t - 1.0 } else { t }
+}
+
+/// `x.ceil()` for `|x| < 1e15` (see [`floor_small`]).
+#[inline]
+fn ceil_small(x: f64) -> f64 {
+    let t = x as i64 as f64;
+    if t < x { t + 1.0 } else { t }
+}
 
 /// A LiDAR's geometry and noise.
 #[derive(Clone, Debug)]
@@ -83,7 +101,8 @@ impl Lidar {
         }
         let (lo, hi) = world.bounds;
         let inside = p.x > lo.x && p.x < hi.x && p.y > lo.y && p.y < hi.y;
-        let shapes = if world.has_boundary_walls() && inside {
+        let walls_done = world.has_boundary_walls() && inside;
+        if walls_done {
             // From inside, the walls' inner faces are the arena's edges: each ray leaves
             // the box [lo, hi] at the nearer of its x and y exits, exactly as the wall
             // shapes would report, at a fraction of the cost.
@@ -100,13 +119,43 @@ impl Lidar {
                 };
                 *o = tx.min(ty);
             }
-            world.interior_shapes()
         } else {
             out.fill(f64::INFINITY);
+        }
+        let rest = if walls_done {
+            world.interior_shapes()
+        } else {
             world.shapes()
         };
-        for shape in shapes {
-            self.cast_shape(shape, p, pose.yaw, out);
+        let grid = world.shape_grid().filter(|g| g.contains(p));
+        if world.broad_phase() == BroadPhase::BruteForce {
+            for ((o, d), inv) in out.iter_mut().zip(&self.dirs).zip(&self.inv_dirs) {
+                for shape in rest {
+                    if let Some(t) = shape_hit(shape, p, *d, *inv).filter(|t| t < o) {
+                        *o = t;
+                    }
+                }
+            }
+        } else if let Some(g) = grid {
+            // The few shapes outside the grid first: their hits tighten the walk's exit.
+            if !walls_done {
+                for shape in world.boundary_shapes() {
+                    self.cast_shape(shape, p, pose.yaw, out);
+                }
+            }
+            for shape in world.unbinned_shapes() {
+                self.cast_shape(shape, p, pose.yaw, out);
+            }
+            let shapes = world.shapes();
+            for ((o, d), inv) in out.iter_mut().zip(&self.dirs).zip(&self.inv_dirs) {
+                g.cast(p, *d, *inv, self.range_max, o, |k| {
+                    shape_hit(&shapes[k], p, *d, *inv)
+                });
+            }
+        } else {
+            for shape in rest {
+                self.cast_shape(shape, p, pose.yaw, out);
+            }
         }
         if let Some(g) = world.grid() {
             for (o, d) in out.iter_mut().zip(&self.dirs) {
@@ -127,7 +176,8 @@ impl Lidar {
         }
     }
 
-    /// Tests one shape against the rays that can reach it.
+    /// Tests one shape against the rays that can reach it (the same exact tests as
+    /// [`shape_hit`], on fewer rays).
     fn cast_shape(&self, shape: &Shape, p: Vec2, yaw: f64, out: &mut [f64]) {
         let to_c = shape.center() - p;
         let dist = to_c.norm();
@@ -137,21 +187,19 @@ impl Lidar {
         match shape {
             Shape::Rect(r) => {
                 let o = r.to_local(p);
-                let inside = o.x.abs() <= r.half.x && o.y.abs() <= r.half.y;
-                let span = if inside {
-                    None
-                } else {
-                    // Seen from outside, a convex shape spans less than π around the
-                    // direction to its centre, so corner angles relative to it never wrap.
+                // Seen from outside, a convex shape spans less than π around the
+                // direction to its centre, so corner angles relative to it never wrap;
+                // the two outline corners bound the others.
+                let span = r.silhouette(o).map(|corners| {
                     let (mut lo, mut hi) = (0.0f64, 0.0f64);
-                    for q in r.corners() {
+                    for q in corners {
                         let q = q - p;
                         let a = fast_atan2(to_c.cross(q), to_c.dot(q));
                         lo = lo.min(a);
                         hi = hi.max(a);
                     }
-                    Some((lo, hi))
-                };
+                    (lo, hi)
+                });
                 let half = r.half;
                 if r.is_axis_aligned() {
                     self.for_rays_in(
@@ -218,8 +266,17 @@ impl Lidar {
                 continue;
             }
             // Ray i is at −fov/2 + (i + ½)·step; one ray of margin covers the fast atan2.
-            let first = ((a + self.fov / 2.0) / step - 0.5).ceil() - 1.0;
-            let last = ((b + self.fov / 2.0) / step - 0.5).floor() + 1.0;
+            let (x, y) = (
+                (a + self.fov / 2.0) / step - 0.5,
+                (b + self.fov / 2.0) / step - 0.5,
+            );
+            if !(x.abs() < 1e15 && y.abs() < 1e15) {
+                // Not a usable angle (a non-finite pose): test every ray.
+                visit(0, self.rays);
+                return;
+            }
+            let first = ceil_small(x) - 1.0;
+            let last = floor_small(y) + 1.0;
             let from = first.max(0.0);
             let to = (last + 1.0).min(n);
             if from < to {

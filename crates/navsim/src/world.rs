@@ -1,6 +1,7 @@
 //! The world of one episode: static shapes and map, the random boxes of this episode, and
 //! the moving discs at the current time.
 
+use crate::broad::ShapeGrid;
 use crate::dynamic::Mover;
 use crate::error::NavError;
 use crate::geometry::{Rect, Shape, Vec2};
@@ -21,7 +22,43 @@ pub struct World {
     n_boxes: usize,
     movers: Vec<Mover>,
     grid: Option<OccupancyGrid>,
+    broad_phase: BroadPhase,
+    /// The broad phase over the interior static shapes, when [`World::broad_phase`] wants
+    /// one (random boxes and moving discs, few, are always tested directly).
+    shape_grid: Option<ShapeGrid>,
 }
+
+/// How ray casts and clearance queries find the shapes to test. Every choice gives the
+/// same readings and clearances, bit for bit; only the time differs.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum BroadPhase {
+    /// A uniform grid over the static shapes when there are at least
+    /// [`GRID_MIN_SHAPES`] of them (not counting boundary walls), else angular culling.
+    #[default]
+    Auto,
+    /// Angular culling only: each shape is tested against the rays in the angle it
+    /// subtends (plus one ray of margin); every shape for a clearance.
+    Culled,
+    /// Always the uniform grid over the static shapes (angular culling for the rest).
+    Grid,
+    /// Every ray against every shape, no culling: the reference the others must equal.
+    BruteForce,
+}
+
+impl BroadPhase {
+    /// Lower-case name, as in tables and figures.
+    pub fn name(self) -> &'static str {
+        match self {
+            BroadPhase::Auto => "auto",
+            BroadPhase::Culled => "culled",
+            BroadPhase::Grid => "grid",
+            BroadPhase::BruteForce => "brute force",
+        }
+    }
+}
+
+/// Static shapes (boundary walls aside) from which [`BroadPhase::Auto`] uses the grid.
+pub const GRID_MIN_SHAPES: usize = 32;
 
 impl World {
     /// The world of a scenario at time 0, without random boxes.
@@ -47,10 +84,46 @@ impl World {
             n_boxes: 0,
             movers,
             grid: scenario.grid.clone(),
+            broad_phase: BroadPhase::Auto,
+            shape_grid: None,
         };
         w.shapes
             .extend(w.movers.iter().map(|m| Shape::Disc(m.disc(0.0))));
+        w.set_broad_phase(BroadPhase::Auto);
         w
+    }
+
+    /// Chooses how ray casts and clearances find their shapes (built once here: the grid
+    /// covers only the static shapes, which never change).
+    pub fn set_broad_phase(&mut self, broad_phase: BroadPhase) {
+        self.broad_phase = broad_phase;
+        let interior = &self.shapes[self.n_boundary..self.n_static];
+        let want = match broad_phase {
+            BroadPhase::Auto => interior.len() >= GRID_MIN_SHAPES,
+            BroadPhase::Grid => true,
+            BroadPhase::Culled | BroadPhase::BruteForce => false,
+        };
+        self.shape_grid = want.then(|| ShapeGrid::build(interior, self.n_boundary, self.bounds));
+    }
+
+    /// How ray casts and clearances find their shapes.
+    pub fn broad_phase(&self) -> BroadPhase {
+        self.broad_phase
+    }
+
+    /// The broad phase over the interior static shapes, if one is in use.
+    pub(crate) fn shape_grid(&self) -> Option<&ShapeGrid> {
+        self.shape_grid.as_ref()
+    }
+
+    /// The shapes no grid covers: random boxes and moving discs.
+    pub(crate) fn unbinned_shapes(&self) -> &[Shape] {
+        &self.shapes[self.n_static..]
+    }
+
+    /// The boundary walls (none when the scenario has none).
+    pub(crate) fn boundary_shapes(&self) -> &[Shape] {
+        &self.shapes[..self.n_boundary]
     }
 
     /// All obstacle shapes at the current time.
@@ -105,8 +178,31 @@ impl World {
     /// (returns a value ≥ `limit` when nothing is that close; negative inside a shape).
     pub fn clearance(&self, p: Vec2, limit: f64) -> f64 {
         let mut best = limit;
-        for s in &self.shapes {
-            best = best.min(s.signed_distance(p));
+        let usable = p.x.is_finite() && p.y.is_finite() && !limit.is_nan();
+        match self.shape_grid.as_ref().filter(|_| usable) {
+            Some(g) => {
+                // Shapes in no cell under the square of half-side `limit` are farther
+                // than `limit` (a shape holding `p` is in `p`'s cell), so the minimum is
+                // that of all shapes.
+                for s in self.boundary_shapes().iter().chain(self.unbinned_shapes()) {
+                    best = best.min(s.signed_distance(p));
+                }
+                g.for_near(p, limit.max(0.0), |k| {
+                    best = best.min(self.shapes[k].signed_distance(p));
+                });
+            }
+            None => {
+                for s in &self.shapes {
+                    // A shape's distance is at least its centre's distance less its
+                    // bounding radius, so one beyond `best` by a margin far above rounding
+                    // cannot lower the minimum.
+                    let reach = best + s.bounding_radius() + 1e-9;
+                    if (s.center() - p).norm2() > reach * reach && reach > 0.0 {
+                        continue;
+                    }
+                    best = best.min(s.signed_distance(p));
+                }
+            }
         }
         if let Some(g) = &self.grid {
             best = best.min(g.distance_within(p, best.max(0.0)));

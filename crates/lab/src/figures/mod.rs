@@ -7,6 +7,7 @@ pub mod ablation;
 pub mod coinfer;
 pub mod curves;
 pub mod laser;
+pub mod scaling;
 pub mod world;
 
 use anyhow::{Context, Result, anyhow};
