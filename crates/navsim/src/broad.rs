@@ -58,6 +58,7 @@ pub(crate) struct ShapeGrid {
     starts: Vec<u32>,
     /// Indices into the slice of shapes the grid was built from, plus `offset`.
     items: Vec<u32>,
+    n_shapes: usize,
 }
 
 impl ShapeGrid {
@@ -94,6 +95,7 @@ impl ShapeGrid {
             ny,
             starts: vec![0; nx * ny + 1],
             items: Vec::new(),
+            n_shapes: shapes.len(),
         };
         // Two passes: count per cell, then fill.
         let ranges: Vec<_> = boxes.iter().map(|&(a, b)| g.cell_range(a, b)).collect();
@@ -139,6 +141,11 @@ impl ShapeGrid {
             self.col(hi.x),
             self.row(hi.y),
         )
+    }
+
+    /// Number of shapes the grid holds.
+    pub(crate) fn shapes(&self) -> usize {
+        self.n_shapes
     }
 
     /// Whether `p` lies in the grid's extent (rays from elsewhere use the brute force).

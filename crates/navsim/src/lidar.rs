@@ -36,6 +36,10 @@ fn ceil_small(x: f64) -> f64 {
     if t < x { t + 1.0 } else { t }
 }
 
+/// How far below the exact distance to a shape its culling bound sits (m): far above the
+/// rounding of any hit distance, so skipping a ray already nearer never changes a reading.
+const NEAR_MARGIN: f64 = 1e-9;
+
 /// A LiDAR's geometry and noise.
 #[derive(Clone, Debug)]
 pub struct Lidar {
@@ -57,6 +61,8 @@ pub struct Lidar {
     dirs: Vec<Vec2>,
     /// Their componentwise reciprocals, shared by every axis-aligned box.
     inv_dirs: Vec<Vec2>,
+    /// Scratch: the shapes of a scan, nearest first.
+    order: Vec<(f64, usize)>,
 }
 
 impl Lidar {
@@ -73,6 +79,7 @@ impl Lidar {
             rel_dirs: Vec::new(),
             dirs: vec![Vec2::default(); spec.rays],
             inv_dirs: vec![Vec2::default(); spec.rays],
+            order: Vec::new(),
         };
         l.rel_dirs = (0..spec.rays)
             .map(|i| Vec2::from_angle(l.ray_angle(i)))
@@ -127,7 +134,11 @@ impl Lidar {
         } else {
             world.shapes()
         };
-        let grid = world.shape_grid().filter(|g| g.contains(p));
+        // The grid pays per ray, culling per shape: `Auto` walks the grid only where the
+        // shapes outnumber the rays (the crossover measured in docs/results/env-speed.md).
+        let grid = world.shape_grid().filter(|g| {
+            g.contains(p) && (world.broad_phase() == BroadPhase::Grid || g.shapes() >= self.rays)
+        });
         if world.broad_phase() == BroadPhase::BruteForce {
             for ((o, d), inv) in out.iter_mut().zip(&self.dirs).zip(&self.inv_dirs) {
                 for shape in rest {
@@ -153,9 +164,19 @@ impl Lidar {
                 });
             }
         } else {
-            for shape in rest {
-                self.cast_shape(shape, p, pose.yaw, out);
+            // Nearest first, so that rays already blocked nearer skip farther shapes.
+            let mut order = std::mem::take(&mut self.order);
+            order.clear();
+            order.extend(
+                rest.iter()
+                    .enumerate()
+                    .map(|(k, s)| ((s.center() - p).norm() - s.bounding_radius(), k)),
+            );
+            order.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
+            for &(_, k) in &order {
+                self.cast_shape(&rest[k], p, pose.yaw, out);
             }
+            self.order = order;
         }
         if let Some(g) = world.grid() {
             for (o, d) in out.iter_mut().zip(&self.dirs) {
@@ -201,9 +222,18 @@ impl Lidar {
                     (lo, hi)
                 });
                 let half = r.half;
+                // Seen from outside, no hit is nearer than the distance to the rectangle
+                // (less a margin far above rounding).
+                let near = if span.is_some() {
+                    let q = Vec2::new((o.x.abs() - half.x).max(0.0), (o.y.abs() - half.y).max(0.0));
+                    q.norm() - NEAR_MARGIN
+                } else {
+                    f64::NEG_INFINITY
+                };
                 if r.is_axis_aligned() {
                     self.for_rays_in(
                         span,
+                        near,
                         to_c,
                         yaw,
                         |i| ray_rect_inv(o, self.inv_dirs[i], half),
@@ -212,6 +242,7 @@ impl Lidar {
                 } else {
                     self.for_rays_in(
                         span,
+                        near,
                         to_c,
                         yaw,
                         |i| ray_rect_local(o, r.dir_to_local(self.dirs[i]), half),
@@ -225,8 +256,14 @@ impl Lidar {
                     (-h, h)
                 });
                 let o = p - d.center;
+                let near = if span.is_some() {
+                    dist - d.radius - NEAR_MARGIN
+                } else {
+                    f64::NEG_INFINITY
+                };
                 self.for_rays_in(
                     span,
+                    near,
                     to_c,
                     yaw,
                     |i| ray_disc(o, self.dirs[i], d.radius),
@@ -237,10 +274,12 @@ impl Lidar {
     }
 
     /// Runs `hit` on each ray whose direction lies within `span` (angles relative to the
-    /// direction `to_c`; `None` = every ray) and keeps the nearest distance.
+    /// direction `to_c`; `None` = every ray) and keeps the nearest distance. Rays already at
+    /// or below `near` (a lower bound of every hit distance) are left alone.
     fn for_rays_in(
         &self,
         span: Option<(f64, f64)>,
+        near: f64,
         to_c: Vec2,
         yaw: f64,
         hit: impl Fn(usize) -> Option<f64>,
@@ -248,6 +287,9 @@ impl Lidar {
     ) {
         let mut visit = |from: usize, to: usize| {
             for (i, o) in out.iter_mut().enumerate().take(to).skip(from) {
+                if *o <= near {
+                    continue;
+                }
                 if let Some(t) = hit(i).filter(|t| t < o) {
                     *o = t;
                 }

@@ -8,6 +8,7 @@
 use crate::{BroadPhase, Env, Scenario};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use std::fmt::Write as _;
 
 /// The default arena scenario (`scenarios/arena.toml`), built in.
 pub const ARENA_TOML: &str = include_str!("../../../scenarios/arena.toml");
@@ -174,4 +175,45 @@ pub fn scaling_study(seconds: f64) -> Vec<ScalingPoint> {
         }
     }
     points
+}
+
+/// The points as a Markdown table (one row per world, one column per broad phase).
+pub fn scaling_table(points: &[ScalingPoint]) -> String {
+    let mut s = String::from(
+        "| sweep | discs | rays | brute force | culled | grid | grid ÷ culled |\n\
+         |---|---:|---:|---:|---:|---:|---:|\n",
+    );
+    let mut rows: Vec<(Sweep, usize, usize)> = Vec::new();
+    for p in points {
+        if !rows.contains(&(p.sweep, p.discs, p.rays)) {
+            rows.push((p.sweep, p.discs, p.rays));
+        }
+    }
+    for (sweep, discs, rays) in rows {
+        let get = |bp| {
+            points
+                .iter()
+                .find(|p| {
+                    p.sweep == sweep && p.discs == discs && p.rays == rays && p.broad_phase == bp
+                })
+                .map(|p| p.steps_per_s)
+        };
+        let cell = |v: Option<f64>| v.map_or("—".to_string(), |v| format!("{v:.0}"));
+        let ratio = match (get(BroadPhase::Grid), get(BroadPhase::Culled)) {
+            (Some(g), Some(c)) => format!("{:.2}×", g / c),
+            _ => "—".into(),
+        };
+        let _ = writeln!(
+            s,
+            "| {} | {discs} | {rays} | {} | {} | {} | {ratio} |",
+            match sweep {
+                Sweep::Discs => "discs",
+                Sweep::Rays => "rays",
+            },
+            cell(get(BroadPhase::BruteForce)),
+            cell(get(BroadPhase::Culled)),
+            cell(get(BroadPhase::Grid)),
+        );
+    }
+    s
 }

@@ -26,7 +26,7 @@ fn coord() -> impl Strategy<Value = f64> {
 }
 
 fn ob() -> impl Strategy<Value = Ob> {
-    let p = (coord(), coord()).prop_map(|(x, y)| [x, y]);
+    let p = || (coord(), coord()).prop_map(|(x, y)| [x, y]);
     let angle = prop_oneof![
         Just(0.0),
         Just(std::f64::consts::FRAC_PI_2),
@@ -34,14 +34,9 @@ fn ob() -> impl Strategy<Value = Ob> {
         -3.2f64..3.2
     ];
     prop_oneof![
-        (p.clone(), prop_oneof![0.02f64..0.6, Just(0.25), Just(0.5)])
-            .prop_map(|(c, r)| Ob::Disc(c, r)),
-        (p.clone(), 0.05f64..1.5, 0.05f64..1.5, angle).prop_map(|(c, w, h, a)| Ob::Box(
-            c,
-            [w, h],
-            a
-        )),
-        (p.clone(), p, prop_oneof![Just(0.15), 0.01f64..0.4]).prop_filter_map(
+        (p(), prop_oneof![0.02f64..0.6, Just(0.25), Just(0.5)]).prop_map(|(c, r)| Ob::Disc(c, r)),
+        (p(), 0.05f64..1.5, 0.05f64..1.5, angle).prop_map(|(c, w, h, a)| Ob::Box(c, [w, h], a)),
+        (p(), p(), prop_oneof![Just(0.15), 0.01f64..0.4]).prop_filter_map(
             "wall of length 0",
             |(a, b, t)| ((a[0] - b[0]).hypot(a[1] - b[1]) > 1e-3).then_some(Ob::Wall(a, b, t))
         ),

@@ -7,7 +7,6 @@ use navsim::BroadPhase;
 use navsim::workload::{ScalingPoint, Sweep};
 use plotters::coord::Shift;
 use plotters::prelude::*;
-use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 /// Two log–log panels of a scaling study.
@@ -76,7 +75,15 @@ impl Figure for ScalingFigure {
                 })
                 .y_desc("env steps/s (one core)")
                 .y_label_formatter(&|v| format!("{v:.0}"))
-                .x_label_formatter(&|v| format!("{v:.0}"))
+                .x_label_formatter(&|v| {
+                    // Only 1, 2 and 5 times a power of ten: log axes crowd otherwise.
+                    let lead = v / 10f64.powf(v.log10().floor());
+                    if [1.0, 2.0, 5.0].iter().any(|l| (lead - l).abs() < 1e-6) {
+                        format!("{v:.0}")
+                    } else {
+                        String::new()
+                    }
+                })
                 .label_style(("sans-serif", 14))
                 .draw()?;
             for (bp, color) in METHODS {
@@ -108,47 +115,6 @@ impl Figure for ScalingFigure {
     }
 }
 
-/// The points as a Markdown table (one row per world, one column per broad phase).
-pub fn table(points: &[ScalingPoint]) -> String {
-    let mut s = String::from(
-        "| sweep | discs | rays | brute force | culled | grid | grid ÷ culled |\n\
-         |---|---:|---:|---:|---:|---:|---:|\n",
-    );
-    let mut rows: Vec<(Sweep, usize, usize)> = Vec::new();
-    for p in points {
-        if !rows.contains(&(p.sweep, p.discs, p.rays)) {
-            rows.push((p.sweep, p.discs, p.rays));
-        }
-    }
-    for (sweep, discs, rays) in rows {
-        let get = |bp| {
-            points
-                .iter()
-                .find(|p| {
-                    p.sweep == sweep && p.discs == discs && p.rays == rays && p.broad_phase == bp
-                })
-                .map(|p| p.steps_per_s)
-        };
-        let cell = |v: Option<f64>| v.map_or("—".to_string(), |v| format!("{v:.0}"));
-        let ratio = match (get(BroadPhase::Grid), get(BroadPhase::Culled)) {
-            (Some(g), Some(c)) => format!("{:.2}×", g / c),
-            _ => "—".into(),
-        };
-        let _ = writeln!(
-            s,
-            "| {} | {discs} | {rays} | {} | {} | {} | {ratio} |",
-            match sweep {
-                Sweep::Discs => "discs",
-                Sweep::Rays => "rays",
-            },
-            cell(get(BroadPhase::BruteForce)),
-            cell(get(BroadPhase::Culled)),
-            cell(get(BroadPhase::Grid)),
-        );
-    }
-    s
-}
-
 /// Measures the scaling study (`seconds` per point) and writes `env-scaling.png`,
 /// `env-scaling.svg` and `env-scaling.md` (the table) into `dir`; returns the paths.
 pub fn write(dir: &Path, seconds: f64, machine: &str) -> Result<Vec<PathBuf>> {
@@ -159,7 +125,8 @@ pub fn write(dir: &Path, seconds: f64, machine: &str) -> Result<Vec<PathBuf>> {
     };
     let (png, svg) = super::save(&fig, &dir.join("env-scaling"))?;
     let md = dir.join("env-scaling.md");
-    std::fs::write(&md, table(&fig.points)).with_context(|| format!("writing {}", md.display()))?;
+    std::fs::write(&md, navsim::workload::scaling_table(&fig.points))
+        .with_context(|| format!("writing {}", md.display()))?;
     Ok(vec![png, svg, md])
 }
 
