@@ -16,6 +16,7 @@ use crate::model::Yamada;
 use crate::neuron::{MAX_PROBE_AMPLITUDE, Neuron, PROBE_WATCH};
 use crate::noise::{Langevin, NoiseConfig, Stream, normal, rng};
 use crate::params::{Bias, DeviceParams};
+use crate::quiet::QuietSkip;
 use crate::sim::{Record, RunOptions, Trace, simulate_piecewise};
 use rayon::prelude::*;
 
@@ -362,8 +363,16 @@ fn run_amplitudes(
     } else {
         vec![(t0, *model)]
     };
+    // Only the spikes leave this function: the last stretch may settle analytically.
+    let tol = Tolerances {
+        quiet: cfg.tol.quiet.map(|q| QuietSkip {
+            settle_at_end: Some(0.5),
+            ..q
+        }),
+        ..cfg.tol
+    };
     let opts = RunOptions {
-        tol: cfg.tol,
+        tol,
         detector: cfg.detector,
         record,
     };
@@ -392,6 +401,12 @@ fn run_amplitudes(
                     let ts = t0 + *k as f64 * ns.detector_dt;
                     if ts > st.t {
                         break;
+                    }
+                    if st.skipped {
+                        // Near rest the output is far below the decision threshold: no
+                        // detector draws inside a skipped stretch (see `crate::quiet`).
+                        *k += 1;
+                        continue;
                     }
                     let y = st.at(ts);
                     let noisy = y.s + ns.detector_sigma * normal(r);

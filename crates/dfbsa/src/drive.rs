@@ -12,6 +12,12 @@ pub trait Drive {
     /// The first time strictly after `t` where S_ext(t) may be discontinuous (or
     /// `f64::INFINITY`). Steps never cross it.
     fn next_break(&self, t: f64) -> f64;
+    /// The end of the stretch from `t` on where S_ext is identically zero (`t` itself
+    /// when it is not zero at `t`, or not known to stay zero). Quiet stretches may be
+    /// crossed analytically ([`crate::quiet`]).
+    fn quiet_until(&self, t: f64) -> f64 {
+        t
+    }
 }
 
 /// No injection.
@@ -23,6 +29,9 @@ impl Drive for NoDrive {
         0.0
     }
     fn next_break(&self, _t: f64) -> f64 {
+        f64::INFINITY
+    }
+    fn quiet_until(&self, _t: f64) -> f64 {
         f64::INFINITY
     }
 }
@@ -241,6 +250,22 @@ impl Drive for PulseTrain {
         };
         if end > t {
             end
+        } else {
+            next.map_or(f64::INFINITY, |p| p.start)
+        }
+    }
+
+    #[inline]
+    fn quiet_until(&self, t: f64) -> f64 {
+        let (end, next) = match self.index_at(t) {
+            Some(i) => (
+                self.pulses[i].start + self.shape.extent(self.widths[i]),
+                self.pulses.get(i + 1),
+            ),
+            None => (f64::NEG_INFINITY, self.pulses.first()),
+        };
+        if end > t {
+            t
         } else {
             next.map_or(f64::INFINITY, |p| p.start)
         }

@@ -12,7 +12,14 @@
 //! first-order step with start coefficients comes almost free and their difference is the
 //! error estimate; the step grows or shrinks to keep it within tolerance (small steps on
 //! spike flanks, up to [`Tolerances::h_max`] in quiet stretches). Steps end exactly on
-//! the drive's discontinuities (pulse edges).
+//! the drive's discontinuities (pulse edges). The half and full start-coefficient steps
+//! share one e^{ah/2} − 1 per component, so a step costs six `exp_m1`, not eighteen
+//! exponentials.
+//!
+//! With [`Tolerances::quiet`] set (the default), a stretch without injection that starts
+//! close to the resting state is crossed in one analytic step of the linearised equations
+//! ([`crate::quiet`]); `quiet: None` steps through it (the reference the fast path is
+//! tested against in `tests/fast_path.rs`).
 //!
 //! [`rk4`] is the classical fixed-step Runge–Kutta method, kept as the reference the tests
 //! check the adaptive scheme against (at h = 0.01 ps).
@@ -21,6 +28,7 @@ use crate::drive::Drive;
 use crate::error::{Error, Result};
 use crate::model::{Coeffs, State, Yamada};
 use crate::noise::Langevin;
+use crate::quiet::{Linear, QuietSkip};
 
 /// Error control of the adaptive integrator.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -33,6 +41,9 @@ pub struct Tolerances {
     pub atol_s: f64,
     /// Largest step, s.
     pub h_max: f64,
+    /// Quiet stretches near the resting state crossed in one analytic step
+    /// ([`crate::quiet`]); `None` integrates them step by step (the reference).
+    pub quiet: Option<QuietSkip>,
 }
 
 impl Default for Tolerances {
@@ -44,6 +55,7 @@ impl Default for Tolerances {
             atol_n: 1e20,
             atol_s: 1.0,
             h_max: 50e-12,
+            quiet: Some(QuietSkip::default()),
         }
     }
 }
@@ -62,6 +74,9 @@ pub struct StepInfo {
     /// Injected photons at the end of the step, taken from inside the step (so at a
     /// pulse's trailing edge it is still the pulse's value).
     pub s_ext: f64,
+    /// True for a quiet stretch crossed analytically ([`crate::quiet`]): [`StepInfo::at`]
+    /// is then only exact at the two ends.
+    pub skipped: bool,
     coeffs: Coeffs,
 }
 
@@ -74,21 +89,44 @@ impl StepInfo {
     }
 }
 
-/// φ₁(z) = (e^z − 1)/z, with its limit 1 at z = 0.
+/// φ₁(z) = (e^z − 1)/z from e = e^z − 1, with its limit 1 + z/2 near z = 0.
 #[inline]
-fn phi1(z: f64) -> f64 {
-    if z.abs() < 1e-8 {
-        1.0 + 0.5 * z
-    } else {
-        z.exp_m1() / z
-    }
+fn phi1(e: f64, z: f64) -> f64 {
+    if z.abs() < 1e-8 { 1.0 + 0.5 * z } else { e / z }
+}
+
+/// The start-coefficient steps over h/2 and h from one e^{ah/2} − 1 per component:
+/// e^{ah} − 1 = (e^{ah/2} − 1)(e^{ah/2} + 1), so φ₁(ah) = φ₁(ah/2)·(e^{ah/2} + 1)/2.
+#[inline]
+fn exp_half_and_full(y: &State, c: &Coeffs, h: f64) -> (State, State) {
+    let f = |x: f64, a: f64, b: f64| {
+        let z = 0.5 * a * h;
+        let e = z.exp_m1();
+        let p = phi1(e, z);
+        let p2 = p * (e + 2.0) * 0.5;
+        let e2 = e * (e + 2.0);
+        (x + x * e + b * 0.5 * h * p, x + x * e2 + b * h * p2)
+    };
+    let (n1h, n1) = f(y.n1, c.a[0], c.b[0]);
+    let (n2h, n2) = f(y.n2, c.a[1], c.b[1]);
+    let (sh, s) = f(y.s, c.a[2], c.b[2]);
+    (
+        State {
+            n1: n1h,
+            n2: n2h,
+            s: sh,
+        },
+        State { n1, n2, s },
+    )
 }
 
 #[inline]
 fn exp_update(y: &State, c: &Coeffs, h: f64) -> State {
     let f = |x: f64, a: f64, b: f64| {
+        // One exp_m1 gives both e^z = 1 + (e^z − 1) and φ₁(z).
         let z = a * h;
-        x * z.exp() + b * h * phi1(z)
+        let e = z.exp_m1();
+        x + x * e + b * h * phi1(e, z)
     };
     State {
         n1: f(y.n1, c.a[0], c.b[0]),
@@ -104,6 +142,8 @@ pub struct Stats {
     pub steps: u64,
     /// Rejected steps.
     pub rejected: u64,
+    /// Quiet stretches crossed analytically (not counted in `steps`).
+    pub skipped: u64,
 }
 
 /// The adaptive exponential integrator. Keeps its step size between calls, so a long run
@@ -113,6 +153,8 @@ pub struct Integrator {
     tol: Tolerances,
     h: f64,
     stats: Stats,
+    /// The last model seen and its linearisation (`None` when it has none).
+    linear: Option<(Yamada, Option<Linear>)>,
 }
 
 impl Integrator {
@@ -122,6 +164,7 @@ impl Integrator {
             tol,
             h: 1e-12,
             stats: Stats::default(),
+            linear: None,
         }
     }
 
@@ -151,6 +194,10 @@ impl Integrator {
             Some(n) => self.tol.h_max.min(n.h_max()),
             None => self.tol.h_max,
         };
+        let quiet = self.tol.quiet;
+        if quiet.is_some() && !matches!(&self.linear, Some((m, _)) if m == model) {
+            self.linear = Some((*model, Linear::new(model)));
+        }
         let mut t = t0;
         let mut brk = drive.next_break(t);
         while t < t1 {
@@ -158,6 +205,29 @@ impl Integrator {
                 brk = drive.next_break(t);
             }
             let limit = t1.min(brk);
+            if let (Some(q), Some((_, Some(lin)))) = (&quiet, &self.linear)
+                && limit - t > 2.0 * self.h
+                && drive.quiet_until(t) >= limit
+                && (lin.is_quiet(y, q)
+                    || q.settle_at_end
+                        .is_some_and(|m| limit >= t1 && lin.is_settling(model, y, q, m)))
+            {
+                let y0 = *y;
+                lin.advance(y, limit - t, noise.as_deref_mut());
+                self.stats.skipped += 1;
+                let info = StepInfo {
+                    t0: t,
+                    t: limit,
+                    y0,
+                    y: *y,
+                    s_ext: 0.0,
+                    skipped: true,
+                    coeffs: model.coeffs(&y0, 0.0),
+                };
+                t = limit;
+                observe(&info);
+                continue;
+            }
             let mut h = self.h.min(h_max);
             let mut hits_limit = false;
             // Within 10 as of the limit counts as reaching it (no sliver steps).
@@ -169,11 +239,10 @@ impl Integrator {
             // belong to the segment being integrated.
             let s0 = drive.s_ext(t);
             let c0 = model.coeffs(y, s0);
-            let half = exp_update(y, &c0, 0.5 * h);
+            let (half, low) = exp_half_and_full(y, &c0, h);
             let sm = drive.s_ext(t + 0.5 * h);
             let cm = model.coeffs(&half, sm);
             let high = exp_update(y, &cm, h);
-            let low = exp_update(y, &c0, h);
             let err = error_norm(&self.tol, y, &high, &low);
             if !err.is_finite() || err > 1.0 {
                 self.stats.rejected += 1;
@@ -207,6 +276,7 @@ impl Integrator {
                 y0: *y,
                 y: y_new,
                 s_ext: s_end,
+                skipped: false,
                 coeffs: cm,
             };
             *y = y_new;

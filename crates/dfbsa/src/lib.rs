@@ -37,6 +37,7 @@ pub mod model;
 pub mod neuron;
 pub mod noise;
 pub mod params;
+pub mod quiet;
 pub mod sim;
 
 pub use array::{ArrayConfig, ArrayOutput, LaserArray};
@@ -50,4 +51,5 @@ pub use model::{State, Yamada};
 pub use neuron::{Neuron, Regime};
 pub use noise::NoiseConfig;
 pub use params::{Bias, DeviceFile, DeviceParams};
+pub use quiet::QuietSkip;
 pub use sim::{Record, Trace};

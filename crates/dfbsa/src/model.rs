@@ -143,6 +143,28 @@ impl Yamada {
         }
     }
 
+    /// ∂f/∂y of equations (1)–(3) at `y` (rows and columns N₁, N₂, S); the injection
+    /// enters additively and drops out.
+    pub(crate) fn jacobian(&self, y: &State) -> [[f64; 3]; 3] {
+        [
+            [
+                -self.inv_tau_s - self.c1v * y.s,
+                0.0,
+                -self.c1v * (y.n1 - self.ng1),
+            ],
+            [
+                0.0,
+                -self.inv_tau_s - self.c2v * y.s,
+                -self.c2v * (y.n2 - self.ng2),
+            ],
+            [
+                self.c1 * y.s + self.sp,
+                self.c2 * y.s,
+                self.net_gain(y.n1, y.n2),
+            ],
+        ]
+    }
+
     /// Carrier densities in steady state for a constant photon number `s`.
     fn carriers_at(&self, s: f64) -> (f64, f64) {
         let n1 = (self.pump + self.c1v * self.ng1 * s) / (self.inv_tau_s + self.c1v * s);

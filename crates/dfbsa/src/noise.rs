@@ -167,6 +167,16 @@ impl Langevin {
         1e-12
     }
 
+    /// The noise scale (1 = physical).
+    pub(crate) fn scale(&self) -> f64 {
+        self.scale
+    }
+
+    /// One standard normal from this stream.
+    pub(crate) fn normal(&mut self) -> f64 {
+        normal(&mut self.rng)
+    }
+
     /// Adds one step's noise to `y`.
     pub fn kick(&mut self, model: &Yamada, y: &mut State, h: f64) {
         let var = 2.0 * model.spontaneous_rate(y.n1) * (y.s + 1.0) * h;

@@ -153,7 +153,15 @@ pub fn simulate_piecewise<D: Drive + ?Sized>(
             .map_err(|e| limit_error("the recorded trace", e))?;
     }
     let mut y = y0;
-    let mut it = Integrator::new(opts.tol);
+    // A recorded trace shows every stretch step by step: no analytic skipping.
+    let tol = match opts.record {
+        Record::None => opts.tol,
+        _ => Tolerances {
+            quiet: None,
+            ..opts.tol
+        },
+    };
+    let mut it = Integrator::new(tol);
     let mut det = OnlineDetector::new(opts.detector);
     let mut spikes = Vec::new();
     let mut trace = match opts.record {
