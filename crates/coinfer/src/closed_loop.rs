@@ -9,8 +9,12 @@
 //!   (checked against the full simulation by the offline run and by `--full-sim`, which
 //!   counts every step where the two differ);
 //! - [`LaserLayer::Array`]: the full Yamada simulation of all channels at every step
-//!   (~128 channel-samples per step, about 20k channel-samples/s here: ~6 ms per step), with
-//!   fresh noise per step when non-idealities are on.
+//!   (128 channel-samples per step, each one pulse from rest; after the response the
+//!   rest of the slot is crossed analytically, see `dfbsa::quiet`), with fresh noise per
+//!   step when non-idealities are on.
+//!
+//! Wherever the shortcut is quoted it is the "threshold shortcut (noiseless)": it
+//! simulates no laser.
 //!
 //! For T > 1 every time step is its own sample (see [`snn::SpikingActor::act_with_layer2`]).
 

@@ -109,6 +109,12 @@ pub struct InLoopReport {
     pub noise_ideal: bool,
     /// `full-sim` or `noiseless-threshold-shortcut`.
     pub mode: &'static str,
+    /// The same in words, for printing: "simulated laser array (every laser, full
+    /// simulation)" or "threshold shortcut (noiseless)" — the shortcut simulates no laser.
+    pub label: &'static str,
+    /// Co-inference error accumulated in the loop: the fraction of layer-2
+    /// channel-samples where the laser's spike differed from the software LIF's.
+    pub loop_error_rate: f64,
     /// Wall time of the software run, s.
     pub software_wall_s: f64,
     /// Wall time of the laser run, s.
@@ -155,6 +161,11 @@ pub fn in_loop(opts: &InLoopOptions) -> Result<InLoopReport> {
         opts.eval.episodes,
         &layer,
     )?;
+    let loop_error_rate = if stats.channel_samples > 0 {
+        stats.differs_from_software as f64 / stats.channel_samples as f64
+    } else {
+        0.0
+    };
     Ok(InLoopReport {
         software: sw,
         laser,
@@ -168,6 +179,12 @@ pub fn in_loop(opts: &InLoopOptions) -> Result<InLoopReport> {
         } else {
             "noiseless-threshold-shortcut"
         },
+        label: if full {
+            "simulated laser array (every laser, full simulation)"
+        } else {
+            "threshold shortcut (noiseless)"
+        },
+        loop_error_rate,
         software_wall_s,
         laser_wall_s: start.elapsed().as_secs_f64(),
     })

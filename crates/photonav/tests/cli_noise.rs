@@ -115,6 +115,7 @@ fn the_noiseless_closed_loop_is_labelled_the_threshold_shortcut() {
     assert!(o.status.success(), "{}", stderr(&o));
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(v["layer2"], "noiseless-threshold-shortcut");
+    assert_eq!(v["layer2_label"], "threshold shortcut (noiseless)");
     let o = photonav(&["eval", "--help"]);
     let help = String::from_utf8_lossy(&o.stdout).into_owned();
     assert!(help.contains("noiseless threshold shortcut"), "{help}");

@@ -43,7 +43,8 @@ pub struct EvalArgs {
     #[arg(long)]
     pub laser_in_the_loop: bool,
     /// Array non-idealities with --laser-in-the-loop: `none`, `paper`, `lab` or a TOML
-    /// file (any noise needs the full simulation, ~0.3 s per step: use few --episodes).
+    /// file (any noise needs the full simulation: 100 arena episodes under `paper` take
+    /// about 165 CPU-seconds).
     #[arg(long, default_value = "none", requires = "laser_in_the_loop")]
     pub noise: String,
     /// Simulate every laser at every step instead of the noiseless threshold shortcut.
@@ -111,6 +112,8 @@ fn in_loop(args: &EvalArgs, eval: EvalOptions) -> Result<()> {
                 "laser_in_the_loop": true,
                 "noise": r.noise,
                 "layer2": r.mode,
+                "layer2_label": r.label,
+                "loop_error_rate": r.loop_error_rate,
                 "software": sw,
                 "loop": stats,
                 "wall_s": r.laser_wall_s,
@@ -130,8 +133,8 @@ fn in_loop(args: &EvalArgs, eval: EvalOptions) -> Result<()> {
         r.software_wall_s
     );
     println!(
-        "  laser layer 2 ({}, noise {}): success {:.1}%, collision {:.1}%, timeout {:.1}%, reward {:.2} ({:.1} s)",
-        r.mode,
+        "  layer 2 = {}, noise {}: success {:.1}%, collision {:.1}%, timeout {:.1}%, reward {:.2} ({:.1} s)",
+        r.label,
         r.noise,
         100.0 * laser.success_rate,
         100.0 * laser.collision_rate,
@@ -140,9 +143,10 @@ fn in_loop(args: &EvalArgs, eval: EvalOptions) -> Result<()> {
         r.laser_wall_s
     );
     println!(
-        "  {} channel-samples; {} differ from the software LIF (all within {:.4}% of V_th){}",
+        "  {} channel-samples; {} differ from the software LIF ({:.4}%, all within {:.4}% of V_th){}",
         stats.channel_samples,
         stats.differs_from_software,
+        100.0 * r.loop_error_rate,
         100.0 * stats.max_differing_distance,
         if r.mode == "full-sim" && r.noise_ideal {
             format!(", {} from the shortcut", stats.differs_from_shortcut)
