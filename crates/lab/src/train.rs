@@ -151,7 +151,17 @@ pub fn train(
     let scenario = Scenario::from_file(&cfg.scenario)?;
     write_atomic(&dir.join(CONFIG_FILE), cfg.to_toml_string().as_bytes())?;
 
-    let mut trainer = Trainer::new(cfg.clone(), scenario)?;
+    let mut trainer = Trainer::new(cfg.clone(), scenario).with_context(|| {
+        format!(
+            "training with {}",
+            if opts.resume {
+                dir.join(CONFIG_FILE)
+            } else {
+                opts.config.clone()
+            }
+            .display()
+        )
+    })?;
     let mut rows = Vec::new();
     if opts.resume {
         rows = resume(&dir, &mut trainer)?;
@@ -258,7 +268,7 @@ fn resume(dir: &Path, trainer: &mut Trainer) -> Result<Vec<EpochMetrics>> {
         .with_context(|| format!("resuming {}", dir.display()))?;
     if let Some(last) = rows.last() {
         let radius = (last.goal_radius > 0.0).then_some(last.goal_radius);
-        trainer.restore_progress(last.env_steps, last.epoch, radius, last.wall_s);
+        trainer.restore_progress(last.env_steps, last.epoch, radius, last.wall_s)?;
         // The files after the commit point are copies of it: write them again so a kill
         // between them leaves nothing stale.
         trainer.agent.actor.save(&dir.join(MODEL_FILE))?;

@@ -37,6 +37,7 @@ mod robot;
 mod scenario;
 pub mod workload;
 mod world;
+pub mod worldgen;
 
 pub use dynamic::Mover;
 pub use env::{COLLISION_REWARD, EXTRA_OBS, Env, GOAL_REWARD, StepOutcome, shaping_reward};
@@ -50,3 +51,4 @@ pub use scenario::{
     ScenarioSpec, TaskSpec, WorldSpec,
 };
 pub use world::World;
+pub use worldgen::{MixEpisode, WorldKind, WorldMix, WorldSource};

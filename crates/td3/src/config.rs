@@ -17,6 +17,16 @@ pub enum ConfigError {
         /// The limit's message (value, limit, how to raise it).
         reason: String,
     },
+    /// An entry of `[[mix]]` is invalid.
+    #[error("config field `mix[{index}].{field}`: {msg}")]
+    Mix {
+        /// The entry's index in the file.
+        index: usize,
+        /// Its field.
+        field: &'static str,
+        /// What is wrong and what is allowed.
+        msg: String,
+    },
     /// A field is out of range.
     #[error("config field `{field}` = {value}: {allowed}")]
     Range {
@@ -48,6 +58,50 @@ pub enum EncodingName {
     Direct,
     /// `split-signed` (input 26).
     SplitSigned,
+}
+
+/// A world generator, as `[[mix]] kind` names it (a misspelt name is a TOML error listing
+/// the allowed ones).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum MixKind {
+    /// Rooms joined by doorways (`navsim::WorldKind::Rooms`).
+    Rooms,
+    /// BARN-style cluttered corridors drawn from the training RNG.
+    Clutter,
+    /// Serpentine corridors.
+    Corridor,
+}
+
+impl MixKind {
+    /// The navsim generator.
+    pub fn world_kind(self) -> navsim::WorldKind {
+        match self {
+            MixKind::Rooms => navsim::WorldKind::Rooms,
+            MixKind::Clutter => navsim::WorldKind::Clutter,
+            MixKind::Corridor => navsim::WorldKind::Corridor,
+        }
+    }
+}
+
+/// One `[[mix]]` entry: where training episodes come from, and how often. Exactly one of
+/// `scenario` and `kind`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MixEntry {
+    /// A scenario file (its random boxes are re-placed every episode).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub scenario: Option<String>,
+    /// A generator: a new world every episode.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub kind: Option<MixKind>,
+    /// Relative frequency (> 0; the weights need not sum to 1).
+    #[serde(default = "one")]
+    pub weight: f64,
+}
+
+fn one() -> f64 {
+    1.0
 }
 
 /// All hyperparameters of a TD3 run (defaults: the paper's, else the public TD3 navigation
@@ -154,6 +208,15 @@ pub struct TrainConfig {
     /// Reward shaping: this times the metres gained towards the goal is added to each
     /// step's reward (0 = the paper's reward only).
     pub progress_reward: f32,
+    /// LiDAR noise std (m) of every training world, replacing the scenarios' own
+    /// `lidar.noise_std` (the evaluation epochs keep `scenario`'s); unset = as written.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub train_lidar_noise: Option<f64>,
+    /// Training worlds: `[[mix]]` entries, one drawn per training episode by weight (the
+    /// run's seed drives the draws). Empty: every episode in `scenario`. Evaluation epochs
+    /// always run in `scenario`.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub mix: Vec<MixEntry>,
 }
 
 impl Default for TrainConfig {
@@ -203,6 +266,8 @@ impl Default for TrainConfig {
             curriculum_window: 20,
             curriculum_successes: 12,
             progress_reward: 0.0,
+            train_lidar_noise: None,
+            mix: Vec::new(),
         }
     }
 }
@@ -390,7 +455,47 @@ impl TrainConfig {
                 "must be empty or have 24 values",
             ));
         }
+        if let Some(n) = self
+            .train_lidar_noise
+            .filter(|n| !(n.is_finite() && *n >= 0.0))
+        {
+            return Err(range("train_lidar_noise", n, "must be ≥ 0 m"));
+        }
+        self.validate_mix()?;
         self.actor_config().map(|_| ())
+    }
+
+    fn validate_mix(&self) -> Result<(), ConfigError> {
+        for (index, e) in self.mix.iter().enumerate() {
+            let err = |field, msg: String| ConfigError::Mix { index, field, msg };
+            match (&e.scenario, &e.kind) {
+                (Some(_), Some(_)) => {
+                    return Err(err(
+                        "kind",
+                        "give either `scenario` (a file) or `kind` (a generator), not both".into(),
+                    ));
+                }
+                (None, None) => {
+                    return Err(err(
+                        "scenario",
+                        "missing: give `scenario = \"FILE\"` or `kind` = \"rooms\", \
+                         \"clutter\" or \"corridor\""
+                            .into(),
+                    ));
+                }
+                (Some(s), None) if s.trim().is_empty() => {
+                    return Err(err("scenario", "is empty".into()));
+                }
+                _ => {}
+            }
+            if !(e.weight.is_finite() && e.weight > 0.0) {
+                return Err(err(
+                    "weight",
+                    format!("= {}: must be a finite number > 0", e.weight),
+                ));
+            }
+        }
+        Ok(())
     }
 
     /// Sizes against the workspace limits (`limits` crate) and the replay buffer against
@@ -511,6 +616,40 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("lidar_clip") && e.contains("≥ 0"), "{e}");
+    }
+
+    #[test]
+    fn mix_entries_parse_and_bad_ones_are_named() {
+        let c = TrainConfig::from_toml_str(
+            "[[mix]]\nscenario = \"a.toml\"\nweight = 2.0\n[[mix]]\nkind = \"clutter\"\n",
+        )
+        .unwrap();
+        assert_eq!(c.mix.len(), 2);
+        assert_eq!(c.mix[0].scenario.as_deref(), Some("a.toml"));
+        assert_eq!(
+            (c.mix[1].kind, c.mix[1].weight),
+            (Some(MixKind::Clutter), 1.0)
+        );
+        // The resolved config round-trips, mix included.
+        assert_eq!(TrainConfig::from_toml_str(&c.to_toml_string()).unwrap(), c);
+        let bad = |toml: &str| TrainConfig::from_toml_str(toml).unwrap_err().to_string();
+        let e = bad("[[mix]]\nkind = \"rooms\"\n[[mix]]\nkind = \"rooms\"\nweight = 0.0\n");
+        assert!(e.contains("mix[1].weight") && e.contains("> 0"), "{e}");
+        let e = bad("[[mix]]\nkind = \"rooms\"\nweight = -1.0\n");
+        assert!(e.contains("mix[0].weight"), "{e}");
+        let e = bad("[[mix]]\nkind = \"maze\"\n");
+        assert!(e.contains("maze") && e.contains("clutter"), "{e}");
+        let e = bad("[[mix]]\nkind = \"rooms\"\nwieght = 1.0\n");
+        assert!(e.contains("wieght"), "{e}");
+        let e = bad("[[mix]]\nweight = 1.0\n");
+        assert!(
+            e.contains("mix[0].scenario") && e.contains("missing"),
+            "{e}"
+        );
+        let e = bad("[[mix]]\nkind = \"rooms\"\nscenario = \"a.toml\"\n");
+        assert!(e.contains("not both"), "{e}");
+        let e = bad("train_lidar_noise = -0.1\n");
+        assert!(e.contains("train_lidar_noise"), "{e}");
     }
 
     #[test]

@@ -43,7 +43,7 @@ pub mod rng;
 pub mod train;
 
 pub use agent::{Td3, Td3Params, UpdateStats, smoothed_actions, td_targets};
-pub use config::{ConfigError, EncodingName, SurrogateName, TrainConfig};
+pub use config::{ConfigError, EncodingName, MixEntry, MixKind, SurrogateName, TrainConfig};
 pub use critic::Critic;
 pub use curriculum::Curriculum;
 pub use evaluate::{EpisodeResult, EvalSummary, evaluate, run_episode, summarise};

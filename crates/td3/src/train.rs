@@ -6,7 +6,7 @@
 use crate::curriculum::Curriculum;
 use crate::evaluate::{EvalSummary, evaluate};
 use crate::{ConfigError, Explorer, ReplayBuffer, Td3, TrainConfig, UpdateStats};
-use navsim::{Env, NavError, Scenario};
+use navsim::{Env, NavError, Scenario, WorldMix, WorldSource};
 use serde::{Deserialize, Serialize};
 
 /// One row of `metrics.csv`: an evaluation epoch. Columns missing from an older file
@@ -114,6 +114,16 @@ pub enum TrainError {
     /// The scenario could not be loaded or an episode could not be placed.
     #[error(transparent)]
     Env(#[from] NavError),
+    /// A `[[mix]]` scenario file could not be loaded.
+    #[error("config field `mix[{index}].scenario` = \"{path}\": {source}")]
+    MixScenario {
+        /// The entry's index.
+        index: usize,
+        /// The file as written.
+        path: String,
+        /// Why it failed.
+        source: NavError,
+    },
     /// The scenario's observations do not fit the Actor's input.
     #[error(
         "{scenario}: lidar.sectors = {sectors} gives observations of {found} values, but the \
@@ -173,6 +183,10 @@ pub struct Trainer {
     explorer: Explorer,
     replay: ReplayBuffer,
     env: Env,
+    /// Training worlds drawn per episode (`[[mix]]`); `None`: every episode in `env`'s.
+    mix: Option<WorldMix>,
+    /// Training episodes started per mix entry.
+    mix_episodes: Vec<u64>,
     eval_scenario: Scenario,
     curriculum: Curriculum,
     obs: Vec<f32>,
@@ -190,6 +204,45 @@ pub struct Trainer {
 /// Seed offset of the training environment and of the evaluation episodes.
 const ENV_SEED: u64 = 0x5eed_0e17;
 const EVAL_SEED: u64 = 0xe7a1_0000;
+/// Seed offset of the world mix's draws.
+const MIX_SEED: u64 = 0x0a11_3e1d;
+
+/// The training world mix of `cfg` (`None` when `mix` is empty): scenario files loaded (an
+/// unreadable or invalid one is an error naming `mix[i].scenario`), generators as named.
+pub fn load_mix(cfg: &TrainConfig) -> Result<Option<WorldMix>, TrainError> {
+    if cfg.mix.is_empty() {
+        return Ok(None);
+    }
+    let mut entries = Vec::with_capacity(cfg.mix.len());
+    for (index, e) in cfg.mix.iter().enumerate() {
+        let source = match (&e.scenario, e.kind) {
+            (Some(path), _) => {
+                let sc = Scenario::from_file(path).map_err(|source| TrainError::MixScenario {
+                    index,
+                    path: path.clone(),
+                    source,
+                })?;
+                if sc.spec.lidar.sectors + 4 != snn::OBS_DIM {
+                    return Err(TrainError::ObsWidth {
+                        scenario: format!("mix[{index}].scenario = {path}"),
+                        sectors: sc.spec.lidar.sectors,
+                        found: sc.spec.lidar.sectors + 4,
+                        expected: snn::OBS_DIM,
+                    });
+                }
+                WorldSource::Scenario(sc)
+            }
+            (None, Some(k)) => WorldSource::Generated(k.world_kind()),
+            (None, None) => unreachable!("validate() requires scenario or kind"),
+        };
+        entries.push((source, e.weight));
+    }
+    Ok(Some(WorldMix::new(
+        entries,
+        cfg.seed ^ MIX_SEED,
+        cfg.train_lidar_noise,
+    )?))
+}
 
 impl Trainer {
     /// A fresh run of `cfg` on `scenario`.
@@ -208,15 +261,32 @@ impl Trainer {
         let agent = Td3::new(&cfg)?;
         let explorer = Explorer::new(&cfg);
         let replay = ReplayBuffer::new(cfg.buffer_size);
-        let mut env = Env::new(scenario.clone(), cfg.seed ^ ENV_SEED);
+        let mut mix = load_mix(&cfg)?;
         let curriculum = Curriculum::new(
             cfg.curriculum_start,
             cfg.curriculum_step,
             cfg.curriculum_window,
             cfg.curriculum_successes,
         );
-        env.set_goal_radius(curriculum.radius());
-        let obs: Vec<f32> = env.reset()?.iter().map(|v| *v as f32).collect();
+        let mut mix_episodes = vec![0u64; cfg.mix.len()];
+        let env = match &mut mix {
+            Some(m) => {
+                let ep = m.next_episode(curriculum.radius())?;
+                mix_episodes[ep.entry] += 1;
+                ep.env
+            }
+            None => {
+                let mut train_scenario = scenario.clone();
+                if let Some(n) = cfg.train_lidar_noise {
+                    train_scenario.spec.lidar.noise_std = n;
+                }
+                let mut env = Env::new(train_scenario, cfg.seed ^ ENV_SEED);
+                env.set_goal_radius(curriculum.radius());
+                env.reset()?;
+                env
+            }
+        };
+        let obs: Vec<f32> = env.obs().iter().map(|v| *v as f32).collect();
         let next_obs = obs.clone();
         Ok(Trainer {
             cfg,
@@ -224,6 +294,8 @@ impl Trainer {
             explorer,
             replay,
             env,
+            mix,
+            mix_episodes,
             eval_scenario: scenario,
             curriculum,
             obs,
@@ -252,6 +324,37 @@ impl Trainer {
         self.step >= self.cfg.total_steps
     }
 
+    /// Training episodes started so far per `[[mix]]` entry (empty without a mix).
+    pub fn mix_episodes(&self) -> &[u64] {
+        &self.mix_episodes
+    }
+
+    /// The training environment of the episode in progress.
+    pub fn env(&self) -> &Env {
+        &self.env
+    }
+
+    /// Starts the next training episode: a world drawn from the mix, or a reset of the one
+    /// scenario, with the curriculum's goal radius.
+    fn next_episode(&mut self) -> Result<(), TrainError> {
+        let radius = self.curriculum.radius();
+        match &mut self.mix {
+            Some(m) => {
+                let ep = m.next_episode(radius)?;
+                self.mix_episodes[ep.entry] += 1;
+                self.env = ep.env;
+            }
+            None => {
+                self.env.set_goal_radius(radius);
+                self.env.reset()?;
+            }
+        }
+        for (o, v) in self.obs.iter_mut().zip(self.env.obs()) {
+            *o = *v as f32;
+        }
+        Ok(())
+    }
+
     /// The curriculum's current training goal radius.
     pub fn goal_radius(&self) -> Option<f64> {
         self.curriculum.radius()
@@ -271,7 +374,7 @@ impl Trainer {
         epoch: u64,
         goal_radius: Option<f64>,
         wall_s: f64,
-    ) {
+    ) -> Result<(), TrainError> {
         self.step = env_steps;
         self.epoch = epoch;
         self.curriculum.set_radius(goal_radius);
@@ -279,6 +382,12 @@ impl Trainer {
         self.wall_offset = wall_s;
         self.started = std::time::Instant::now();
         self.fresh = false;
+        if self.mix.is_some() {
+            // The first episode was drawn with the starting radius: draw it again (the mix
+            // restarts from its seed; its state is not in the checkpoint).
+            self.next_episode()?;
+        }
+        Ok(())
     }
 
     /// One environment step (and the updates that follow it); returns the epoch's metrics
@@ -312,14 +421,9 @@ impl Trainer {
         if out.done() {
             self.acc.episodes += 1;
             self.acc.successes += u64::from(out.reached);
-            if let Some(r) = self.curriculum.record(out.reached) {
-                self.env.set_goal_radius(Some(r));
-            }
+            self.curriculum.record(out.reached);
             self.explorer.end_episode();
-            let obs = self.env.reset()?;
-            for (o, v) in self.obs.iter_mut().zip(obs) {
-                *o = *v as f32;
-            }
+            self.next_episode()?;
         }
         self.step += 1;
 

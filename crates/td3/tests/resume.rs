@@ -46,7 +46,7 @@ fn resume_keeps_the_actor_through_the_refill() {
         before,
         "the checkpoint restores the Actor"
     );
-    b.restore_progress(400, 2, None, 1.0);
+    b.restore_progress(400, 2, None, 1.0).unwrap();
     // The refill (learning_starts steps) must neither update nor rescale the Actor.
     for _ in 0..cfg.learning_starts {
         b.step().unwrap();

@@ -1,0 +1,91 @@
+//! Training over a `[[mix]]` of worlds: episodes come from the entries by weight, the same
+//! seed gives the same episodes, and a bad entry is an error naming it.
+
+use navsim::Scenario;
+use td3::{MixEntry, MixKind, TrainConfig, Trainer};
+
+fn small(mix: Vec<MixEntry>, seed: u64) -> TrainConfig {
+    TrainConfig {
+        seed,
+        total_steps: 100_000,
+        // Random actions only: no update runs, so the test is about the episode stream.
+        learning_starts: 100_000,
+        batch_size: 8,
+        actor_h1: 8,
+        actor_h2: 8,
+        critic_hidden: [8, 8],
+        threads: 1,
+        mix,
+        ..TrainConfig::default()
+    }
+}
+
+fn entry(kind: MixKind, weight: f64) -> MixEntry {
+    MixEntry {
+        scenario: None,
+        kind: Some(kind),
+        weight,
+    }
+}
+
+fn arena() -> Scenario {
+    Scenario::from_file(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenarios/arena.toml"
+    ))
+    .unwrap()
+}
+
+#[test]
+fn episodes_follow_the_weights_and_the_seed() {
+    let file = concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenarios/arena.toml").to_string();
+    let mix = vec![
+        MixEntry {
+            scenario: Some(file),
+            kind: None,
+            weight: 1.0,
+        },
+        entry(MixKind::Corridor, 3.0),
+    ];
+    let run = |seed| {
+        let mut t = Trainer::new(small(mix.clone(), seed), arena()).unwrap();
+        let mut obs_trace = Vec::new();
+        while t.mix_episodes().iter().sum::<u64>() < 200 {
+            t.step().unwrap();
+            if t.env_steps() % 997 == 0 {
+                obs_trace.push(t.env().obs().to_vec());
+            }
+        }
+        (t.mix_episodes().to_vec(), obs_trace)
+    };
+    let (counts, trace) = run(4);
+    // 200 episodes at 1 : 3: expected 50 and 150, binomial std √(200·3/16) ≈ 6.1; ±4σ.
+    assert_eq!(counts.iter().sum::<u64>(), 200);
+    assert!((counts[0] as f64 - 50.0).abs() < 25.0, "{counts:?}");
+    assert_eq!(
+        run(4),
+        (counts.clone(), trace.clone()),
+        "same seed, same episodes"
+    );
+    assert_ne!(run(5).1, trace, "another seed, other episodes");
+}
+
+#[test]
+fn a_missing_mix_file_is_named() {
+    let mix = vec![
+        entry(MixKind::Rooms, 1.0),
+        MixEntry {
+            scenario: Some("no/such/world.toml".into()),
+            kind: None,
+            weight: 1.0,
+        },
+    ];
+    let e = Trainer::new(small(mix, 0), arena())
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(
+        e.contains("mix[1].scenario") && e.contains("no/such/world.toml"),
+        "{e}"
+    );
+}
