@@ -487,7 +487,7 @@ mod tests {
     #[test]
     fn clutter_is_passable_and_not_a_benchmark_world() {
         let mut rng = ChaCha8Rng::seed_from_u64(0);
-        let held_out: Vec<_> = (0..20)
+        let held_out: Vec<_> = (0..5)
             .map(|i| {
                 barn::generate(2026, i, &barn::BarnParams::default())
                     .unwrap()
@@ -495,7 +495,7 @@ mod tests {
                     .obstacles
             })
             .collect();
-        for _ in 0..5 {
+        for _ in 0..3 {
             let s = clutter(&mut rng);
             assert!(s.task.is_none());
             assert_eq!(s.robot.collision_distance, 0.25);

@@ -491,7 +491,7 @@ impl TrainConfig {
             if !(e.weight.is_finite() && e.weight > 0.0) {
                 return Err(err(
                     "weight",
-                    format!("= {}: must be a finite number > 0", e.weight),
+                    format!("must be a finite number > 0 (got {})", e.weight),
                 ));
             }
         }

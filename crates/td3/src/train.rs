@@ -115,14 +115,14 @@ pub enum TrainError {
     #[error(transparent)]
     Env(#[from] NavError),
     /// A `[[mix]]` scenario file could not be loaded.
-    #[error("config field `mix[{index}].scenario` = \"{path}\": {source}")]
+    #[error("config field `mix[{index}].scenario` = \"{path}\": {error}")]
     MixScenario {
         /// The entry's index.
         index: usize,
         /// The file as written.
         path: String,
         /// Why it failed.
-        source: NavError,
+        error: NavError,
     },
     /// The scenario's observations do not fit the Actor's input.
     #[error(
@@ -217,10 +217,10 @@ pub fn load_mix(cfg: &TrainConfig) -> Result<Option<WorldMix>, TrainError> {
     for (index, e) in cfg.mix.iter().enumerate() {
         let source = match (&e.scenario, e.kind) {
             (Some(path), _) => {
-                let sc = Scenario::from_file(path).map_err(|source| TrainError::MixScenario {
+                let sc = Scenario::from_file(path).map_err(|error| TrainError::MixScenario {
                     index,
                     path: path.clone(),
-                    source,
+                    error,
                 })?;
                 if sc.spec.lidar.sectors + 4 != snn::OBS_DIM {
                     return Err(TrainError::ObsWidth {
