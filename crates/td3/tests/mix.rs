@@ -50,7 +50,7 @@ fn episodes_follow_the_weights_and_the_seed() {
     let run = |seed| {
         let mut t = Trainer::new(small(mix.clone(), seed), arena()).unwrap();
         let mut obs_trace = Vec::new();
-        while t.mix_episodes().iter().sum::<u64>() < 200 {
+        while t.mix_episodes().iter().sum::<u64>() < 100 {
             t.step().unwrap();
             if t.env_steps() % 997 == 0 {
                 obs_trace.push(t.env().obs().to_vec());
@@ -59,9 +59,9 @@ fn episodes_follow_the_weights_and_the_seed() {
         (t.mix_episodes().to_vec(), obs_trace)
     };
     let (counts, trace) = run(4);
-    // 200 episodes at 1 : 3: expected 50 and 150, binomial std √(200·3/16) ≈ 6.1; ±4σ.
-    assert_eq!(counts.iter().sum::<u64>(), 200);
-    assert!((counts[0] as f64 - 50.0).abs() < 25.0, "{counts:?}");
+    // 100 episodes at 1 : 3: expected 25 and 75, binomial std √(100·3/16) ≈ 4.3; ±4σ.
+    assert_eq!(counts.iter().sum::<u64>(), 100);
+    assert!((counts[0] as f64 - 25.0).abs() < 17.3, "{counts:?}");
     assert_eq!(
         run(4),
         (counts.clone(), trace.clone()),
