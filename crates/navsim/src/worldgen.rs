@@ -200,7 +200,7 @@ fn clutter(rng: &mut impl Rng) -> ScenarioSpec {
 #[derive(Clone, Debug)]
 pub enum WorldSource {
     /// A scenario file, loaded once (its random boxes are re-placed every episode).
-    Scenario(Scenario),
+    Scenario(Box<Scenario>),
     /// A generator: a new world every episode.
     Generated(WorldKind),
 }
@@ -320,7 +320,7 @@ impl WorldMix {
         for _ in 0..WORLD_TRIES {
             let entry = self.pick();
             let (mut scenario, generated) = match &self.sources[entry] {
-                WorldSource::Scenario(s) => (s.clone(), false),
+                WorldSource::Scenario(s) => (Scenario::clone(s), false),
                 WorldSource::Generated(k) => {
                     let spec = k.generate(&mut self.rng);
                     (Scenario::from_spec(spec, k.name(), None)?, true)

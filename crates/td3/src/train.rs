@@ -230,7 +230,7 @@ pub fn load_mix(cfg: &TrainConfig) -> Result<Option<WorldMix>, TrainError> {
                         expected: snn::OBS_DIM,
                     });
                 }
-                WorldSource::Scenario(sc)
+                WorldSource::Scenario(Box::new(sc))
             }
             (None, Some(k)) => WorldSource::Generated(k.world_kind()),
             (None, None) => unreachable!("validate() requires scenario or kind"),
