@@ -52,7 +52,7 @@ fn episodes_follow_the_weights_and_the_seed() {
         let mut obs_trace = Vec::new();
         while t.mix_episodes().iter().sum::<u64>() < 100 {
             t.step().unwrap();
-            if t.env_steps() % 997 == 0 {
+            if t.env_steps().is_multiple_of(997) {
                 obs_trace.push(t.env().obs().to_vec());
             }
         }
