@@ -38,6 +38,7 @@ mod robot;
 mod scenario;
 pub mod workload;
 mod world;
+pub mod worldgen;
 
 pub use dynamic::Mover;
 pub use env::{COLLISION_REWARD, EXTRA_OBS, Env, GOAL_REWARD, StepOutcome, shaping_reward};
@@ -51,3 +52,4 @@ pub use scenario::{
     ScenarioSpec, TaskSpec, WorldSpec,
 };
 pub use world::{BroadPhase, GRID_MIN_SHAPES, World};
+pub use worldgen::{MixEpisode, WorldKind, WorldMix, WorldSource};
