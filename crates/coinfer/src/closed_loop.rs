@@ -18,7 +18,7 @@ use crate::drive::CoinferArray;
 use crate::error::Result;
 use navsim::Env;
 use navsim::episode::{EpisodeResult, EvalSummary, summarise};
-use snn::SpikingActor;
+use snn::{ActorInference, SpikingActor};
 
 /// Where layer 2's spikes come from.
 #[derive(Debug, Clone)]
@@ -120,10 +120,17 @@ impl Runner<'_> {
 }
 
 /// Runs one episode from `env`'s current state with layer 2 from `runner`.
-fn episode(actor: &SpikingActor, env: &mut Env, runner: &mut Runner) -> Result<EpisodeResult> {
+fn episode(
+    actor: &mut ActorInference,
+    env: &mut Env,
+    runner: &mut Runner,
+) -> Result<EpisodeResult> {
+    let mut obs32 = Vec::new();
     let policy = |obs: &[f64]| -> Result<[f64; 2]> {
-        let obs: Vec<f32> = obs.iter().map(|&v| v as f32).collect();
-        let taps = actor.act_with_layer2(&obs, |u| runner.spikes(u));
+        obs32.clear();
+        obs32.extend(obs.iter().map(|&v| v as f32));
+        let obs = &obs32;
+        let taps = actor.act_with_layer2(obs, |u| runner.spikes(u));
         if let Some(e) = runner.error.take() {
             return Err(e);
         }
@@ -158,9 +165,11 @@ pub fn evaluate(
     };
     navsim::episode::check_obs_width(env, snn::OBS_DIM)?;
     let mut results = Vec::with_capacity(episodes);
+    // The batch-1 path: the same numbers as `SpikingActor::act_with_layer2`.
+    let mut fast = actor.inference();
     for _ in 0..episodes {
         env.reset()?;
-        results.push(episode(actor, env, &mut runner)?);
+        results.push(episode(&mut fast, env, &mut runner)?);
     }
     Ok((summarise(&results), runner.stats))
 }

@@ -40,12 +40,13 @@ impl EnergySummary {
     }
 }
 
-/// Mean wall time of `actor.act` over `observations`, repeated until at least `reps`
+/// Mean wall time of the Actor's batch-1 inference (`ActorInference::act`) over `observations`, repeated until at least `reps`
 /// inferences ran, µs (single-threaded; a loaded machine reads slower).
-pub fn cpu_inference_us(actor: &mut SpikingActor, observations: &[Vec<f32>], reps: usize) -> f64 {
+pub fn cpu_inference_us(actor: &SpikingActor, observations: &[Vec<f32>], reps: usize) -> f64 {
     if observations.is_empty() || reps == 0 {
         return 0.0;
     }
+    let mut actor = actor.inference();
     // One warm-up pass so allocation and caches do not count.
     for o in observations {
         std::hint::black_box(actor.act(o));

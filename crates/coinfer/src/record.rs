@@ -71,9 +71,11 @@ pub fn record_task(
         (vec![], vec![], vec![], vec![]);
     let mut path = vec![(p.x, p.y)];
     let (mut reached, mut collided) = (false, false);
+    // The batch-1 path: the same numbers as `SpikingActor::act_with_taps`.
+    let mut fast = actor.inference();
     let policy = |obs: &[f64]| -> Result<[f64; 2]> {
         let obs: Vec<f32> = obs.iter().map(|&v| v as f32).collect();
-        let taps = actor.act_with_taps(&obs);
+        let taps = fast.act_with_taps(&obs);
         for (u, s) in taps
             .layer2_current
             .chunks_exact(h2)

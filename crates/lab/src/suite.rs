@@ -197,7 +197,8 @@ pub fn policy(
     actor: Option<&SpikingActor>,
     sectors: usize,
 ) -> impl FnMut(&[f64]) -> Result<[f64; 2], NavError> {
-    let mut actor = actor.cloned();
+    // The batch-1 path: same numbers as `SpikingActor::act`, without its general GEMM.
+    let mut actor = actor.map(snn::SpikingActor::inference);
     let mut obs32 = Vec::new();
     move |obs| match actor.as_mut() {
         Some(a) => {

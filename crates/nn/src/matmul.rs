@@ -238,22 +238,11 @@ pub fn matmul_atb(
 }
 
 /// Dot product with 16 independent accumulators so the compiler can vectorise it
-/// (a single running sum is a serial dependency chain it may not reorder).
+/// (a single running sum is a serial dependency chain it may not reorder): lane sums
+/// `acc[l] = Σ_c a[16c+l]·b[16c+l]`, then `((acc[0] + acc[1]) + … + acc[15]) + tail`.
+/// [`crate::matvec::MatVec`] reproduces exactly this order.
 pub fn dot(a: &[f32], b: &[f32]) -> f32 {
-    assert_eq!(a.len(), b.len());
-    let mut acc = [0.0f32; 16];
-    let (ca, cb) = (a.chunks_exact(16), b.chunks_exact(16));
-    let (ra, rb) = (ca.remainder(), cb.remainder());
-    for (x, y) in ca.zip(cb) {
-        for l in 0..16 {
-            acc[l] += x[l] * y[l];
-        }
-    }
-    let mut tail = 0.0;
-    for (x, y) in ra.iter().zip(rb) {
-        tail += x * y;
-    }
-    acc.iter().sum::<f32>() + tail
+    crate::matvec::dot_inline(a, b)
 }
 
 #[cfg(test)]

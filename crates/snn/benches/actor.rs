@@ -14,6 +14,10 @@ fn actor_inference(c: &mut Criterion) {
     c.bench_function("actor_inference_T1", |b| {
         b.iter(|| actor.act(black_box(&obs)))
     });
+    let mut fast = actor.inference();
+    c.bench_function("actor_inference_T1_batch1_path", |b| {
+        b.iter(|| fast.act(black_box(&obs)))
+    });
     let mut actor4 = SpikingActor::new(
         ActorConfig {
             steps: 4,

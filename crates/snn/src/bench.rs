@@ -16,20 +16,37 @@ pub fn sample_observation() -> [f32; OBS_DIM] {
     obs
 }
 
-/// Median wall time (µs) of one Actor inference: default Actor (24→128→128→2, T = 1), one
-/// observation, single thread. Times 50 blocks of 200 calls after a warm-up.
+/// Median wall time (µs) of one Actor inference on the batch-1 path
+/// ([`crate::ActorInference::act`]): default Actor (24→128→128→2, T = 1), one observation,
+/// single thread. Times 50 blocks of 200 calls after a warm-up.
 pub fn actor_inference_us() -> f64 {
+    let actor = default_actor();
+    let mut fast = actor.inference();
+    median_us(|obs| fast.act(obs))
+}
+
+/// The same timing for the general (batched) path, [`SpikingActor::act`]: what the batch-1
+/// path is measured against.
+pub fn actor_act_batched_us() -> f64 {
+    let mut actor = default_actor();
+    median_us(|obs| actor.act(obs))
+}
+
+fn default_actor() -> SpikingActor {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0);
-    let mut actor = SpikingActor::new(ActorConfig::default(), &mut rng);
+    SpikingActor::new(ActorConfig::default(), &mut rng)
+}
+
+fn median_us(mut act: impl FnMut(&[f32]) -> [f32; 2]) -> f64 {
     let obs = sample_observation();
     for _ in 0..2000 {
-        black_box(actor.act(black_box(&obs)));
+        black_box(act(black_box(&obs)));
     }
     let mut blocks: Vec<f64> = (0..50)
         .map(|_| {
             let t0 = Instant::now();
             for _ in 0..200 {
-                black_box(actor.act(black_box(&obs)));
+                black_box(act(black_box(&obs)));
             }
             t0.elapsed().as_secs_f64() * 1e6 / 200.0
         })

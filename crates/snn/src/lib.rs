@@ -65,14 +65,20 @@
 //!     return torch.tanh(out / T), taps
 //! ```
 //!
+//! To act on one state at a time with fixed weights (evaluation, closed loop), take a
+//! snapshot with [`SpikingActor::inference`]: an [`ActorInference`] gives the same numbers
+//! with matrix-vector kernels and no allocation per call.
+//!
 //! For `photonav act`, [`SpikingActor::act_with_taps`] returns the action and the layer-2
 //! currents and spikes as `[T, h2]` time-major arrays: exactly `h2` values each when T = 1.
 
 pub mod actor;
 pub mod bench;
 pub mod encoding;
+pub mod infer;
 pub mod model_file;
 
 pub use actor::{ACTION_DIM, ActorConfig, ActorTaps, SpikingActor};
 pub use encoding::{InputEncoding, OBS_DIM};
+pub use infer::ActorInference;
 pub use nn::{Surrogate, TensorIoError};

@@ -2,13 +2,15 @@
 //! The episode loop itself is [`navsim::episode`]'s; this module only puts the Actor in it.
 
 use navsim::{Env, NavError};
-use snn::SpikingActor;
+use snn::{ActorInference, SpikingActor};
 
 pub use navsim::episode::{EpisodeResult, EvalSummary, summarise};
 
-/// The Actor's deterministic action as a policy for [`navsim::episode`] (the observation
-/// is converted to f32 in a reused buffer).
-fn actor_policy(actor: &mut SpikingActor) -> impl FnMut(&[f64]) -> Result<[f64; 2], NavError> {
+/// The Actor's deterministic action as a policy for [`navsim::episode`], on the batch-1
+/// path (a snapshot of the weights; same numbers as `SpikingActor::act`). The observation
+/// is converted to f32 in a reused buffer.
+fn actor_policy(actor: &SpikingActor) -> impl FnMut(&[f64]) -> Result<[f64; 2], NavError> {
+    let mut actor = ActorInference::new(actor);
     let mut obs32 = Vec::new();
     move |obs| {
         obs32.clear();

@@ -170,7 +170,7 @@ pub fn study(a: &CoinferOptions) -> Result<CoinferStudy> {
         rec.v_th,
         &coinfer::compare::MARGIN_EDGES,
     )?;
-    let cpu_us = coinfer::energy::cpu_inference_us(&mut actor, &rec.observations, 2000);
+    let cpu_us = coinfer::energy::cpu_inference_us(&actor, &rec.observations, 2000);
     let energy = coinfer::energy::EnergySummary::new(EnergyModel::default().report()?, cpu_us);
 
     let label = task_label(&a.task.task);

@@ -28,7 +28,8 @@ pub struct ActArgs {
 
 /// Runs `photonav act`.
 pub fn run(args: &ActArgs) -> Result<()> {
-    let mut actor = SpikingActor::load(&args.model)?;
+    // The batch-1 path (same numbers as `SpikingActor::act_with_taps`).
+    let mut actor = SpikingActor::load(&args.model)?.inference();
     let text = limits::read_to_string(&args.obs)
         .with_context(|| format!("cannot read {}", args.obs.display()))?;
     let rows = parse_obs_csv(&text, &args.obs)?;
