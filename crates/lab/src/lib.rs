@@ -11,6 +11,7 @@
 //! | [`worlds`] | generated benchmark worlds (BARN-style clutter) written as scenario files |
 //! | [`coinfer`] | co-inference on the laser array, noise sweeps, lab export |
 //! | [`laser`] | the laser neuron's demo figures and speed workload |
+//! | [`bench`] | `photonav bench`: machine, speed figures, GEMM limit, Python baselines, ratios |
 //! | [`ablation`] | grids of settings × seeds, run here or on Slurm, aggregated |
 //! | [`report`] | `report.md` / `report.html`: sections, figures, provenance |
 //! | [`regenerate`] | the report of any run folder again, from its files |
@@ -20,6 +21,7 @@
 //! long experiments report progress through a callback and stop when a flag is set.
 
 pub mod ablation;
+pub mod bench;
 pub mod coinfer;
 pub mod eval;
 pub mod figures;

@@ -279,15 +279,10 @@ fn tiles_generic<const S: usize>(
     y: &mut [f32],
 ) {
     let k = x.len();
-    for (tile, (wt, yt)) in w
-        .chunks_exact(k * TILE)
-        .zip(y.chunks_exact_mut(TILE))
-        .enumerate()
-    {
-        let _ = tile;
+    for (wt, yt) in w.chunks_exact(k * TILE).zip(y.chunks_exact_mut(TILE)) {
         for (s, ys) in yt.chunks_exact_mut(S).enumerate() {
             let mut total = [-0.0f32; S];
-            for class in 0..LANES + 2 - 1 {
+            for class in 0..=LANES {
                 let mut acc = [0.0f32; S];
                 for &i in &active[starts[class]..starts[class + 1]] {
                     let i = i as usize;

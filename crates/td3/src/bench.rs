@@ -52,3 +52,157 @@ pub fn td3_updates_per_s(batch: usize) -> f64 {
     rates.sort_by(f64::total_cmp);
     rates[rates.len() / 2]
 }
+
+/// Matrix-product FLOPs (2 per multiply-add) of one TD3 update at `batch` with `steps` = T,
+/// averaged over the policy delay of 2: the count of `../shared/baselines/torch_td3_update.py`
+/// (`flops_per_update`), so GFLOP/s compare like with like. With `Mc` and `Ma` the Critic's
+/// and Actor's forward multiply-adds per sample, a backward counted as two forwards:
+/// critic step `Ma + 8·Mc`, Actor step (every 2nd update) `3·Ma + 3·Mc`, so
+/// `2·batch·(9.5·Mc + 2.5·Ma)`. Elementwise work, Adam and Polyak (< 1 %) are not counted.
+pub fn flops_per_update(batch: usize, steps: usize) -> f64 {
+    let (mc, ma) = forward_macs(steps);
+    2.0 * batch as f64 * (9.5 * mc as f64 + 2.5 * ma as f64)
+}
+
+/// Forward multiply-adds per sample of a Critic (24→800, 802→600, 600→1) and of the Actor
+/// (24→128, then T × (128→128, 128→2)).
+fn forward_macs(steps: usize) -> (usize, usize) {
+    let mc: usize = CRITIC.iter().map(|&(o, i)| o * i).sum();
+    let ma = 24 * 128 + steps * (128 * 128 + 2 * 128);
+    (mc, ma)
+}
+
+/// The Critic's layers `(out, in)` at the paper's sizes.
+const CRITIC: [(usize, usize); 3] = [(800, 24), (600, 802), (1, 600)];
+/// The Actor's layers `(out, in)` at T = 1.
+const ACTOR: [(usize, usize); 3] = [(128, 24), (128, 128), (2, 128)];
+
+/// Achieved matrix-product GFLOP/s of the TD3 update: [`flops_per_update`] × the rate.
+pub fn update_gflops(batch: usize, updates_per_s: f64) -> f64 {
+    flops_per_update(batch, 1) * updates_per_s / 1e9
+}
+
+/// One plain product of a layer at `batch`: forward `X·Wᵀ`, weight gradient `dYᵀ·X` or input
+/// gradient `dY·W`.
+#[derive(Clone, Copy)]
+enum Product {
+    Forward,
+    WeightGrad,
+    InputGrad,
+}
+
+/// Buffers for the plain products of the layers `(out, in)` at one batch size.
+struct Operands {
+    batch: usize,
+    x: Vec<f32>,
+    w: Vec<f32>,
+    y: Vec<f32>,
+}
+
+impl Operands {
+    fn new(batch: usize) -> Self {
+        let widest = CRITIC.iter().map(|&(o, i)| o.max(i)).max().unwrap_or(1);
+        let big = CRITIC.iter().map(|&(o, i)| o * i).max().unwrap_or(1);
+        let fill = |n: usize| (0..n).map(|k| ((k % 13) as f32 - 6.0) * 0.01).collect();
+        Operands {
+            batch,
+            x: fill(batch * widest),
+            w: fill(big),
+            y: fill(batch * widest),
+        }
+    }
+
+    /// Runs one product of the layer `(o, i)` with plain `nn::matmul` calls; returns its FLOPs.
+    fn run(&mut self, (o, i): (usize, usize), p: Product) -> f64 {
+        let b = self.batch;
+        let (x, w, y) = (&mut self.x, &mut self.w, &mut self.y);
+        match p {
+            Product::Forward => {
+                nn::matmul::matmul_abt(&mut y[..b * o], &x[..b * i], &w[..o * i], b, o, i, false)
+            }
+            Product::WeightGrad => {
+                nn::matmul::matmul_atb(&mut w[..o * i], &y[..b * o], &x[..b * i], o, i, b, true)
+            }
+            Product::InputGrad => {
+                nn::matmul::matmul_ab(&mut x[..b * i], &y[..b * o], &w[..o * i], b, i, o, false)
+            }
+        }
+        2.0 * (b * o * i) as f64
+    }
+
+    /// The products that [`flops_per_update`] counts for two updates: Critic forwards ×9 and
+    /// backwards ×5, Actor forwards ×3 and backwards ×1 (a backward: weight and input
+    /// gradient of every layer). Returns the FLOPs run.
+    fn two_updates(&mut self) -> f64 {
+        let mut flops = 0.0;
+        for (layers, forwards, backwards) in [(&CRITIC, 9, 5), (&ACTOR, 3, 1)] {
+            for _ in 0..forwards {
+                for &l in layers.iter() {
+                    flops += self.run(l, Product::Forward);
+                }
+            }
+            for _ in 0..backwards {
+                for &l in layers.iter().rev() {
+                    flops += self.run(l, Product::WeightGrad);
+                    flops += self.run(l, Product::InputGrad);
+                }
+            }
+        }
+        flops
+    }
+}
+
+/// The practical limit for [`update_gflops`]: GFLOP/s of plain `gemm` products of the same
+/// shapes and FLOP count as two TD3 updates at `batch` (no elementwise work, no sampling, no
+/// optimizer), on the machine's two-core budget, whichever is faster of (a) one sequence with
+/// gemm splitting large products over 2 threads, as the update does, and (b) two sequences at
+/// once on two threads, single-threaded gemm each (the update runs its twin Critics so). The
+/// median of 5 blocks after a warm-up; sets `nn::matmul::set_threads` back to 2.
+pub fn plain_gemm_gflops(batch: usize) -> f64 {
+    let block = |f: &mut dyn FnMut() -> f64| -> f64 {
+        f();
+        let mut rates: Vec<f64> = (0..5)
+            .map(|_| {
+                let t0 = Instant::now();
+                let mut flops = 0.0;
+                for _ in 0..5 {
+                    flops += f();
+                }
+                flops / t0.elapsed().as_secs_f64() / 1e9
+            })
+            .collect();
+        rates.sort_by(f64::total_cmp);
+        rates[rates.len() / 2]
+    };
+    nn::matmul::set_threads(2);
+    let mut one = Operands::new(batch);
+    let split = block(&mut || one.two_updates());
+    nn::matmul::set_threads(1);
+    let (mut a, mut b) = (Operands::new(batch), Operands::new(batch));
+    let twin = block(&mut || {
+        let (fa, fb) = rayon::join(|| a.two_updates(), || b.two_updates());
+        fa + fb
+    });
+    nn::matmul::set_threads(2);
+    split.max(twin)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn flop_count_is_the_baselines() {
+        // Mc = 24·800 + 802·600 + 600 = 501,000; Ma = 24·128 + 128·128 + 128·2 = 19,712;
+        // at batch 256: 2·256·(9.5·501,000 + 2.5·19,712) = 2,462,105,600 FLOPs.
+        assert_eq!(flops_per_update(256, 1), 2_462_105_600.0);
+        assert!((update_gflops(256, 10.0) - 24.621056).abs() < 1e-9);
+    }
+
+    #[test]
+    fn the_plain_products_count_what_the_formula_counts() {
+        let mut ops = Operands::new(3);
+        let flops = ops.two_updates();
+        assert_eq!(flops, 2.0 * flops_per_update(3, 1));
+    }
+}

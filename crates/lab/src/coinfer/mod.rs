@@ -157,7 +157,7 @@ pub fn study(a: &CoinferOptions) -> Result<CoinferStudy> {
         anyhow::bail!("--margin = {} must be >= 0", a.margin);
     }
     let spec = NoiseSpec::from_arg(&a.noise)?.with_seed(a.seed);
-    let (mut actor, env, rec) = record(&a.task)?;
+    let (actor, env, rec) = record(&a.task)?;
     let params = DeviceParams::default();
     let config = array_config(&a.task, rec.channels(), &spec)?;
     // Calibrated under the spec's own noise; a level without a 50 % firing point is an

@@ -1,0 +1,541 @@
+//! `photonav bench`: this machine (CPU, cores, SIMD), photonav's speed on the standard
+//! workloads with the TD3 update's GFLOP/s beside plain GEMM of the same shapes, and, with
+//! `--compare`, the Python baselines of `../shared/baselines/` run in the same session with
+//! the ratios against issue 18's targets.
+//!
+//! The baselines print `key: value` lines (no JSON flag); [`parse_key_values`] reads them.
+
+use anyhow::{Context, Result, bail};
+use serde::Serialize;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+/// The machine a benchmark ran on.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Machine {
+    /// CPU model (`model name` of `/proc/cpuinfo`, or `"unknown"`).
+    pub cpu: String,
+    /// Logical cores this process may use.
+    pub cores: usize,
+    /// SIMD level the batch-1 kernels use (`avx512`, `avx2`, `sse2`, `neon`, `scalar`).
+    pub simd: String,
+    /// One-minute load average at the start (other work skews timings), if known.
+    pub load_1min: Option<f64>,
+}
+
+/// The CPU model from the text of `/proc/cpuinfo`: the first `model name` (x86) or
+/// `Model` / `Hardware` line (ARM boards), trimmed.
+pub fn parse_cpu_model(cpuinfo: &str) -> Option<String> {
+    for key in ["model name", "Model", "Hardware"] {
+        for line in cpuinfo.lines() {
+            if let Some((k, v)) = line.split_once(':')
+                && k.trim() == key
+                && !v.trim().is_empty()
+            {
+                return Some(v.trim().to_string());
+            }
+        }
+    }
+    None
+}
+
+/// The one-minute load average from the text of `/proc/loadavg`.
+pub fn parse_loadavg(text: &str) -> Option<f64> {
+    text.split_whitespace().next()?.parse().ok()
+}
+
+/// Detects this machine.
+pub fn machine() -> Machine {
+    let cpu = std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|t| parse_cpu_model(&t))
+        .unwrap_or_else(|| "unknown".to_string());
+    Machine {
+        cpu,
+        cores: std::thread::available_parallelism().map_or(1, |n| n.get()),
+        simd: nn::simd_level().name().to_string(),
+        load_1min: std::fs::read_to_string("/proc/loadavg")
+            .ok()
+            .and_then(|t| parse_loadavg(&t)),
+    }
+}
+
+/// One measured figure.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Figure {
+    /// JSON key, e.g. `td3_updates_per_s_b64`.
+    pub key: String,
+    /// The value.
+    pub value: f64,
+    /// What was timed.
+    pub what: String,
+}
+
+/// photonav's figures on this machine.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Measured {
+    /// Where it ran.
+    pub machine: Machine,
+    /// The figures, in print order.
+    pub figures: Vec<Figure>,
+}
+
+impl Measured {
+    /// The value of `key`, if measured.
+    pub fn get(&self, key: &str) -> Option<f64> {
+        self.figures.iter().find(|f| f.key == key).map(|f| f.value)
+    }
+}
+
+/// Runs every workload (about `seconds` for the env, fixed-size blocks for the rest).
+pub fn measure(seconds: f64) -> Result<Measured> {
+    let machine = machine();
+    let mut figures = Vec::new();
+    let mut push = |key: &str, value: f64, what: &str| {
+        figures.push(Figure {
+            key: key.to_string(),
+            value,
+            what: what.to_string(),
+        })
+    };
+    push(
+        "env_steps_per_s",
+        navsim::workload::env_steps_per_s(seconds),
+        "default arena, 180 rays, 4 random boxes, 2 moving discs, one core",
+    );
+    for batch in [64, 256] {
+        let ups = td3::bench::td3_updates_per_s(batch);
+        let gflops = td3::bench::update_gflops(batch, ups);
+        let gemm = td3::bench::plain_gemm_gflops(batch);
+        push(
+            &format!("td3_updates_per_s_b{batch}"),
+            ups,
+            &format!(
+                "one TD3 update, batch {batch}, spiking Actor 24x128x128x2 + twin Critics 800x600, 2 threads"
+            ),
+        );
+        push(
+            &format!("td3_gflop_per_s_b{batch}"),
+            gflops,
+            "matrix-product GFLOP/s of that update (the baselines' FLOP count)",
+        );
+        push(
+            &format!("gemm_gflop_per_s_b{batch}"),
+            gemm,
+            "plain gemm on the same shapes and FLOPs, 2 threads: the practical limit",
+        );
+        push(
+            &format!("td3_gemm_fraction_b{batch}"),
+            gflops / gemm,
+            "TD3 update GFLOP/s / plain gemm GFLOP/s",
+        );
+    }
+    push(
+        "actor_inference_us",
+        snn::bench::actor_inference_us(),
+        "spiking Actor on one state, T = 1, one core, batch-1 path",
+    );
+    push(
+        "actor_act_batched_us",
+        snn::bench::actor_act_batched_us(),
+        "the same through the general (batched) SpikingActor::act",
+    );
+    push(
+        "laser_channel_samples_per_s",
+        crate::laser::laser_channel_samples_per_s()?,
+        "128 lasers x 100 samples of 5 ns, 100 ps pulses, noiseless, all cores",
+    );
+    Ok(Measured { machine, figures })
+}
+
+/// Three decimals are plenty for a speed figure.
+fn round3(v: f64) -> f64 {
+    (v * 1000.0).round() / 1000.0
+}
+
+/// The machine as one line.
+pub fn machine_line(m: &Machine) -> String {
+    let load = m
+        .load_1min
+        .map_or(String::new(), |l| format!(", load {l:.2} at start"));
+    format!("machine: {} ({} cores, {}{load})", m.cpu, m.cores, m.simd)
+}
+
+/// The text table of `photonav bench`.
+pub fn render_text(m: &Measured) -> String {
+    let mut s = machine_line(&m.machine) + "\n";
+    for f in &m.figures {
+        s += &format!("{:<30} {:>12.2}  ({})\n", f.key, f.value, f.what);
+    }
+    s
+}
+
+/// The JSON object of `photonav bench --json`: every figure under its key (rounded to three
+/// decimals), and the machine under `machine`.
+pub fn to_json(m: &Measured) -> serde_json::Value {
+    let mut map = serde_json::Map::new();
+    for f in &m.figures {
+        map.insert(f.key.clone(), serde_json::json!(round3(f.value)));
+    }
+    map.insert(
+        "machine".into(),
+        serde_json::to_value(&m.machine).unwrap_or_default(),
+    );
+    serde_json::Value::Object(map)
+}
+
+/// The numeric `key: value` lines of a baseline script's output (other lines, and values
+/// that are not numbers, are left out).
+pub fn parse_key_values(text: &str) -> BTreeMap<String, f64> {
+    text.lines()
+        .filter_map(|line| {
+            let (k, v) = line.split_once(':')?;
+            let k = k.trim();
+            if k.is_empty() || k.contains(char::is_whitespace) {
+                return None;
+            }
+            Some((k.to_string(), v.trim().parse::<f64>().ok()?))
+        })
+        .collect()
+}
+
+/// scipy LSODA on the Yamada model, 128 lasers × 100 samples of 5 ns, channel-samples/s:
+/// the figure of `../shared/baselines/README.md` (2026-12-12, idle 2-core machine), used
+/// because the baselines hold no LSODA script to run.
+pub const LSODA_README_CHANNEL_SAMPLES_PER_S: f64 = 158.0;
+
+/// The Python baselines' figures from one session.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Baselines {
+    /// `torch_td3_update.py` output (keys such as `batch64_updates_per_s`).
+    pub torch: BTreeMap<String, f64>,
+    /// `np_nav_env.py` output (`steps_per_s`, ...).
+    pub numpy: BTreeMap<String, f64>,
+    /// LSODA channel-samples/s.
+    pub lsoda_channel_samples_per_s: f64,
+    /// Where the LSODA figure comes from.
+    pub lsoda_source: String,
+}
+
+/// The venv's Python from `BENCHVENV` (its value passed in), with a clear error when unset
+/// or not a venv.
+pub fn venv_python(benchvenv: Option<&str>) -> Result<PathBuf> {
+    let Some(venv) = benchvenv.filter(|v| !v.is_empty()) else {
+        bail!(
+            "--compare needs the baselines' venv: set BENCHVENV to it (created by \
+             ../shared/baselines/setup.sh, see ../shared/baselines/README.md)"
+        );
+    };
+    let python = Path::new(venv).join("bin/python");
+    if !python.is_file() {
+        bail!(
+            "BENCHVENV={venv}: no {} (is the venv created? run ../shared/baselines/setup.sh)",
+            python.display()
+        );
+    }
+    Ok(python)
+}
+
+/// Runs one baseline script and parses its `key: value` output.
+fn run_script(python: &Path, script: &Path, args: &[&str]) -> Result<BTreeMap<String, f64>> {
+    let out = Command::new(python)
+        .arg(script)
+        .args(args)
+        .output()
+        .with_context(|| format!("cannot run {} {}", python.display(), script.display()))?;
+    if !out.status.success() {
+        bail!(
+            "{} failed ({}): {}",
+            script.display(),
+            out.status,
+            String::from_utf8_lossy(&out.stderr).trim()
+        );
+    }
+    Ok(parse_key_values(&String::from_utf8_lossy(&out.stdout)))
+}
+
+/// Runs the baselines of `dir` with `python`: `torch_td3_update.py --batch 256,64` and
+/// `np_nav_env.py --steps 20000`. Checks that the keys the ratios need are there.
+pub fn run_baselines(python: &Path, dir: &Path) -> Result<Baselines> {
+    let script = |name: &str| -> Result<PathBuf> {
+        let p = dir.join(name);
+        if !p.is_file() {
+            bail!(
+                "no {} (pass the baselines folder with --baselines DIR)",
+                p.display()
+            );
+        }
+        Ok(p)
+    };
+    let (torch_py, numpy_py) = (script("torch_td3_update.py")?, script("np_nav_env.py")?);
+    let torch = run_script(python, &torch_py, &["--batch", "256,64"])?;
+    let numpy = run_script(python, &numpy_py, &["--steps", "20000"])?;
+    for (map, key, file) in [
+        (&torch, "batch64_updates_per_s", &torch_py),
+        (&torch, "batch256_updates_per_s", &torch_py),
+        (&torch, "actor_infer_batch1_T1_us_median", &torch_py),
+        (&numpy, "steps_per_s", &numpy_py),
+    ] {
+        if !map.contains_key(key) {
+            bail!(
+                "{}: its output has no `{key}: <number>` line",
+                file.display()
+            );
+        }
+    }
+    Ok(Baselines {
+        torch,
+        numpy,
+        lsoda_channel_samples_per_s: LSODA_README_CHANNEL_SAMPLES_PER_S,
+        lsoda_source: format!("{}/README.md (no LSODA script to run)", dir.display()),
+    })
+}
+
+/// One ratio against its target.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Ratio {
+    /// What is compared.
+    pub name: String,
+    /// photonav's figure.
+    pub photonav: f64,
+    /// The reference's figure.
+    pub reference: f64,
+    /// The ratio, oriented so that larger is better for photonav.
+    pub ratio: f64,
+    /// The target for the ratio (issue 18).
+    pub target: f64,
+    /// `ratio >= target`.
+    pub met: bool,
+    /// Units and the reference's source.
+    pub note: String,
+}
+
+fn ratio(name: &str, photonav: f64, reference: f64, ratio: f64, target: f64, note: &str) -> Ratio {
+    Ratio {
+        name: name.to_string(),
+        photonav,
+        reference,
+        ratio,
+        target,
+        met: ratio >= target,
+        note: note.to_string(),
+    }
+}
+
+/// The ratios of issue 18 from photonav's figures and the baselines'.
+pub fn ratios(m: &Measured, b: &Baselines) -> Vec<Ratio> {
+    let get = |k: &str| m.get(k).unwrap_or(f64::NAN);
+    let torch = |k: &str| b.torch.get(k).copied().unwrap_or(f64::NAN);
+    let mut out = Vec::new();
+    let (ours, theirs) = (
+        get("actor_inference_us"),
+        torch("actor_infer_batch1_T1_us_median"),
+    );
+    out.push(ratio(
+        "Actor inference, one state (µs; PyTorch / photonav)",
+        ours,
+        theirs,
+        theirs / ours,
+        30.0,
+        "PyTorch median of single-state calls",
+    ));
+    for batch in [64, 256] {
+        let (ours, theirs) = (
+            get(&format!("td3_updates_per_s_b{batch}")),
+            torch(&format!("batch{batch}_updates_per_s")),
+        );
+        out.push(ratio(
+            &format!("TD3 updates/s, batch {batch}"),
+            ours,
+            theirs,
+            ours / theirs,
+            2.5,
+            "PyTorch CPU, 2 threads",
+        ));
+    }
+    for batch in [64, 256] {
+        let (ours, limit) = (
+            get(&format!("td3_gflop_per_s_b{batch}")),
+            get(&format!("gemm_gflop_per_s_b{batch}")),
+        );
+        out.push(ratio(
+            &format!("TD3 GFLOP/s / plain gemm GFLOP/s, batch {batch}"),
+            ours,
+            limit,
+            ours / limit,
+            0.70,
+            "plain gemm of the same shapes, this run",
+        ));
+    }
+    let theirs = b.numpy.get("steps_per_s").copied().unwrap_or(f64::NAN);
+    let ours = get("env_steps_per_s");
+    out.push(ratio(
+        "env steps/s (arena, 180 rays)",
+        ours,
+        theirs,
+        ours / theirs,
+        100.0,
+        "NumPy env, 1 thread",
+    ));
+    let ours = get("laser_channel_samples_per_s");
+    out.push(ratio(
+        "laser channel-samples/s",
+        ours,
+        b.lsoda_channel_samples_per_s,
+        ours / b.lsoda_channel_samples_per_s,
+        1000.0,
+        &format!("scipy LSODA, figure from {}", b.lsoda_source),
+    ));
+    out
+}
+
+/// The text table of `photonav bench --compare`.
+pub fn render_ratios(ratios: &[Ratio]) -> String {
+    let mut s = format!(
+        "{:<52} {:>12} {:>12} {:>9} {:>8}  {}\n",
+        "ratio", "photonav", "reference", "ratio", "target", "met"
+    );
+    for r in ratios {
+        s += &format!(
+            "{:<52} {:>12.2} {:>12.2} {:>8.2}x {:>7.2}x  {}  ({})\n",
+            r.name,
+            r.photonav,
+            r.reference,
+            r.ratio,
+            r.target,
+            if r.met { "yes" } else { "NO" },
+            r.note
+        );
+    }
+    s
+}
+
+/// The JSON of `photonav bench --compare --json`: [`to_json`]'s object plus `baselines` and
+/// `ratios`.
+pub fn compare_json(m: &Measured, b: &Baselines, r: &[Ratio]) -> serde_json::Value {
+    let mut v = to_json(m);
+    if let serde_json::Value::Object(map) = &mut v {
+        map.insert(
+            "baselines".into(),
+            serde_json::to_value(b).unwrap_or_default(),
+        );
+        map.insert("ratios".into(), serde_json::to_value(r).unwrap_or_default());
+    }
+    v
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The lines torch_td3_update.py prints (format of its `main`).
+    const TORCH_OUT: &str = "loadavg_1min_at_start: 0.35\ntorch_version: 2.15.0+cu130\nthreads: 2\n\
+        T: 1\nupdates_timed: 300\nbatch256_updates_per_s: 37.30\nbatch256_ms_per_update: 26.810\n\
+        batch256_gflop_per_update: 2.4621\nbatch256_gflop_per_s: 91.84\nbatch64_updates_per_s: 87.70\n\
+        batch64_ms_per_update: 11.403\nbatch64_gflop_per_update: 0.6155\nbatch64_gflop_per_s: 53.98\n\
+        actor_infer_batch1_T1_us_median: 75.60\nactor_infer_batch1_T1_us_p10: 70.10\n\
+        actor_infer_batch1_T1_us_p90: 90.00\n";
+
+    #[test]
+    fn parses_the_torch_baseline_output() {
+        let kv = parse_key_values(TORCH_OUT);
+        assert_eq!(kv["batch64_updates_per_s"], 87.7);
+        assert_eq!(kv["batch256_updates_per_s"], 37.3);
+        assert_eq!(kv["actor_infer_batch1_T1_us_median"], 75.6);
+        assert_eq!(kv["T"], 1.0);
+        // A version string is not a number: left out, not misread.
+        assert!(!kv.contains_key("torch_version"));
+        assert_eq!(kv.len(), 15);
+    }
+
+    #[test]
+    fn parses_the_numpy_baseline_output_and_skips_noise() {
+        let text = "Warning: something odd: here\nsteps: 20000\nobs_checksum_sha256: 3fa2\n\
+            obs_checksum_sum: 1.234567890e+05\nsteps_per_s: 2345.6\n";
+        let kv = parse_key_values(text);
+        assert_eq!(kv["steps_per_s"], 2345.6);
+        assert_eq!(kv["obs_checksum_sum"], 123456.789);
+        assert!(!kv.contains_key("obs_checksum_sha256") && !kv.contains_key("Warning"));
+    }
+
+    #[test]
+    fn reads_the_cpu_model_and_load() {
+        let x86 = "processor\t: 0\nvendor_id\t: GenuineIntel\nmodel\t\t: 85\n\
+            model name\t: Intel(R) Xeon(R) Processor @ 2.00GHz\nflags\t\t: fpu avx2\n";
+        assert_eq!(
+            parse_cpu_model(x86).as_deref(),
+            Some("Intel(R) Xeon(R) Processor @ 2.00GHz")
+        );
+        let arm =
+            "processor\t: 0\nBogoMIPS\t: 108.00\nCPU part\t: 0xd0c\nModel\t\t: Raspberry Pi 5\n";
+        assert_eq!(parse_cpu_model(arm).as_deref(), Some("Raspberry Pi 5"));
+        assert_eq!(parse_cpu_model("processor : 0\n"), None);
+        assert_eq!(parse_loadavg("2.83 0.90 0.33 3/210 1234\n"), Some(2.83));
+    }
+
+    #[test]
+    fn ratios_are_oriented_and_checked_against_targets() {
+        let fig = |key: &str, value: f64| Figure {
+            key: key.into(),
+            value,
+            what: String::new(),
+        };
+        let m = Measured {
+            machine: machine(),
+            figures: vec![
+                fig("actor_inference_us", 2.0),
+                fig("td3_updates_per_s_b64", 200.0),
+                fig("td3_updates_per_s_b256", 60.0),
+                fig("td3_gflop_per_s_b64", 70.0),
+                fig("gemm_gflop_per_s_b64", 100.0),
+                fig("td3_gflop_per_s_b256", 50.0),
+                fig("gemm_gflop_per_s_b256", 100.0),
+                fig("env_steps_per_s", 300_000.0),
+                fig("laser_channel_samples_per_s", 15_800.0),
+            ],
+        };
+        let b = Baselines {
+            torch: parse_key_values(TORCH_OUT),
+            numpy: parse_key_values("steps_per_s: 2000\n"),
+            lsoda_channel_samples_per_s: 158.0,
+            lsoda_source: "README".into(),
+        };
+        let r = ratios(&m, &b);
+        let got: Vec<(f64, bool)> = r
+            .iter()
+            .map(|r| ((r.ratio * 1e4).round() / 1e4, r.met))
+            .collect();
+        assert_eq!(
+            got,
+            vec![
+                (37.8, true),    // 75.6 / 2.0
+                (2.2805, false), // 200 / 87.7
+                (1.6086, false), // 60 / 37.3
+                (0.7, true),     // exactly at the target
+                (0.5, false),
+                (150.0, true),
+                (100.0, false), // 15,800 / 158
+            ]
+        );
+        assert!(render_ratios(&r).contains("NO"));
+    }
+
+    #[test]
+    fn missing_venv_is_a_clear_error() {
+        let e = venv_python(None).unwrap_err().to_string();
+        assert!(e.contains("BENCHVENV"), "{e}");
+        let e = venv_python(Some("/nonexistent/venv"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("/nonexistent/venv/bin/python"), "{e}");
+        let dir = tempfile::tempdir().unwrap();
+        let e = run_baselines(Path::new("/bin/true"), dir.path())
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("torch_td3_update.py") && e.contains("--baselines"),
+            "{e}"
+        );
+    }
+}
