@@ -158,7 +158,7 @@ pub fn study(a: &CoinferOptions) -> Result<CoinferStudy> {
         anyhow::bail!("--margin = {} must be >= 0", a.margin);
     }
     let spec = NoiseSpec::from_arg(&a.noise)?.with_seed(a.seed);
-    let (mut actor, env, rec) = record(&a.task)?;
+    let (actor, env, rec) = record(&a.task)?;
     let params = DeviceParams::default();
     let config = array_config(&a.task, rec.channels(), &spec)?;
     // Calibrated under the spec's own noise; a level without a 50 % firing point is an
@@ -171,7 +171,7 @@ pub fn study(a: &CoinferOptions) -> Result<CoinferStudy> {
         rec.v_th,
         &coinfer::compare::MARGIN_EDGES,
     )?;
-    let cpu_us = coinfer::energy::cpu_inference_us(&mut actor, &rec.observations, 2000);
+    let cpu_us = coinfer::energy::cpu_inference_us(&actor, &rec.observations, 2000);
     let energy = coinfer::energy::EnergySummary::new(EnergyModel::default().report()?, cpu_us);
 
     let label = task_label(&a.task.task);
