@@ -256,6 +256,8 @@ impl Linear {
 
 /// Lower-triangular L with L·Lᵀ = Σ for a symmetric positive semi-definite Σ; pivots that
 /// rounding makes ≤ 0 count as 0 (the direction carries no variance).
+// Indices as in the textbook recurrence; an iterator over `l[i]` would borrow `l` twice.
+#[allow(clippy::needless_range_loop)]
 fn cholesky(s: &M3) -> M3 {
     let mut l = [[0.0; 3]; 3];
     for i in 0..3 {

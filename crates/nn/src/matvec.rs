@@ -154,9 +154,10 @@ impl MatVec {
             }
         }
         if let Some(b) = &self.bias {
-            // Dense::forward starts from the bias and adds the product: b + d.
+            // Dense::forward starts from the bias and adds the product: b + d (IEEE addition
+            // commutes, so `d += b` gives the same bits).
             for (v, b) in y.iter_mut().zip(b) {
-                *v = b + *v;
+                *v += b;
             }
         }
     }
@@ -167,8 +168,8 @@ impl MatVec {
 fn group_active(x: &[f32], skip_zeros: bool, active: &mut Vec<u32>, starts: &mut [usize; 18]) {
     active.clear();
     let full = x.len() / LANES * LANES;
-    for l in 0..LANES {
-        starts[l] = active.len();
+    for (l, start) in starts.iter_mut().enumerate().take(LANES) {
+        *start = active.len();
         for i in (l..full).step_by(LANES) {
             if !skip_zeros || x[i] != 0.0 {
                 active.push(i as u32);

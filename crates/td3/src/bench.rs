@@ -194,9 +194,9 @@ mod tests {
     #[test]
     fn flop_count_is_the_baselines() {
         // Mc = 24·800 + 802·600 + 600 = 501,000; Ma = 24·128 + 128·128 + 128·2 = 19,712;
-        // at batch 256: 2·256·(9.5·501,000 + 2.5·19,712) = 2,462,105,600 FLOPs.
-        assert_eq!(flops_per_update(256, 1), 2_462_105_600.0);
-        assert!((update_gflops(256, 10.0) - 24.621056).abs() < 1e-9);
+        // at batch 256: 2·256·(9.5·501,000 + 2.5·19,712) = 512 · 4,808,780 = 2,462,095,360.
+        assert_eq!(flops_per_update(256, 1), 2_462_095_360.0);
+        assert!((update_gflops(256, 10.0) - 24.6209536).abs() < 1e-9);
     }
 
     #[test]
