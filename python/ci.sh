@@ -20,8 +20,11 @@ start=$(date +%s)
 "$venv/bin/python" -m pip install --quiet --disable-pip-version-check \
     "maturin==1.16.0" "gymnasium==1.4.0" "numpy==2.4.6" "pytest==9.2.0"
 
-# The bindings are behind the `python` feature, which the workspace lint does not enable.
-PYO3_PYTHON="$venv/bin/python" cargo clippy -p photonav-py --features python --all-targets --locked -- -D warnings
+# The bindings are behind the `python` feature, which the README's workspace lint does not
+# enable (.ci/run lints them in its one clippy pass and sets PHOTONAV_CI_SKIP_CLIPPY).
+if [ -z "${PHOTONAV_CI_SKIP_CLIPPY:-}" ]; then
+    PYO3_PYTHON="$venv/bin/python" cargo clippy -p photonav-py --features python --all-targets --locked -- -D warnings
+fi
 
 rm -rf "$work/wheels"
 "$venv/bin/maturin" build --quiet --locked -m python/Cargo.toml \

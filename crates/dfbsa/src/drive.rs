@@ -213,6 +213,20 @@ impl PulseTrain {
         let i = self.pulses.partition_point(|p| p.start <= t);
         i.checked_sub(1)
     }
+
+    /// The end of the pulse that started last at or before `t` (−∞ before the first) and
+    /// the start of the one after it (+∞ after the last).
+    #[inline]
+    fn pulse_span(&self, t: f64) -> (f64, f64) {
+        let (end, next) = match self.index_at(t) {
+            Some(i) => (
+                self.pulses[i].start + self.shape.extent(self.widths[i]),
+                self.pulses.get(i + 1),
+            ),
+            None => (f64::NEG_INFINITY, self.pulses.first()),
+        };
+        (end, next.map_or(f64::INFINITY, |p| p.start))
+    }
 }
 
 /// Checks that a pulse of `width` fits in a multiplexing `period`.
@@ -241,33 +255,17 @@ impl Drive for PulseTrain {
 
     #[inline]
     fn next_break(&self, t: f64) -> f64 {
-        let (end, next) = match self.index_at(t) {
-            Some(i) => (
-                self.pulses[i].start + self.shape.extent(self.widths[i]),
-                self.pulses.get(i + 1),
-            ),
-            None => (f64::NEG_INFINITY, self.pulses.first()),
-        };
-        if end > t {
-            end
-        } else {
-            next.map_or(f64::INFINITY, |p| p.start)
+        match self.pulse_span(t) {
+            (end, _) if end > t => end,
+            (_, next) => next,
         }
     }
 
     #[inline]
     fn quiet_until(&self, t: f64) -> f64 {
-        let (end, next) = match self.index_at(t) {
-            Some(i) => (
-                self.pulses[i].start + self.shape.extent(self.widths[i]),
-                self.pulses.get(i + 1),
-            ),
-            None => (f64::NEG_INFINITY, self.pulses.first()),
-        };
-        if end > t {
-            t
-        } else {
-            next.map_or(f64::INFINITY, |p| p.start)
+        match self.pulse_span(t) {
+            (end, _) if end > t => t,
+            (_, next) => next,
         }
     }
 }

@@ -93,21 +93,24 @@ pub fn smoothed_actions(
     }));
 }
 
-/// Clipped double-Q target `y = r + γ·(1 − terminated)·min(q1', q2')`. Truncated transitions
-/// carry `terminated = 0` and so bootstrap.
+/// Clipped double-Q target `y = r + γʰ·(1 − terminated)·min(q1', q2')`, `h` the transition's
+/// horizon (1, or its n-step length). Truncated transitions carry `terminated = 0` and so
+/// bootstrap.
 pub fn td_targets(
     reward: &[f32],
     terminated: &[f32],
+    horizon: &[u32],
     q1_next: &[f32],
     q2_next: &[f32],
     gamma: f32,
     y: &mut Vec<f32>,
 ) {
     y.clear();
-    y.extend(
-        (0..reward.len())
-            .map(|i| reward[i] + gamma * (1.0 - terminated[i]) * q1_next[i].min(q2_next[i])),
-    );
+    y.extend((0..reward.len()).map(|i| {
+        // powi(1) is γ itself, so one-step targets are unchanged to the bit.
+        let discount = gamma.powi(horizon[i] as i32);
+        reward[i] + discount * (1.0 - terminated[i]) * q1_next[i].min(q2_next[i])
+    }));
 }
 
 /// `mean (q − y)²`, and its gradient `2(q − y)/n` into `dq`.
@@ -300,6 +303,7 @@ impl Td3 {
         td_targets(
             &b.reward,
             &b.terminated,
+            &b.horizon,
             q1_next,
             q2_next,
             p.gamma,

@@ -123,6 +123,8 @@ pub struct TrainConfig {
     pub batch_size: usize,
     /// Discount γ.
     pub gamma: f32,
+    /// Steps folded into one TD target (n-step returns; 1 = the paper's one-step TD3).
+    pub n_step: usize,
     /// Polyak factor τ for the target networks.
     pub tau: f32,
     /// Adam learning rate of the Actor.
@@ -229,6 +231,7 @@ impl Default for TrainConfig {
             buffer_size: 1_000_000,
             batch_size: 64,
             gamma: 0.99,
+            n_step: 1,
             tau: 0.005,
             actor_lr: 1e-3,
             critic_lr: 1e-3,
@@ -284,8 +287,8 @@ fn exactly_two<'de, D: serde::Deserializer<'de>>(d: D) -> Result<[usize; 2], D::
 }
 
 /// One transition in the replay buffer: obs and next_obs (24 f32 each), action (2), reward,
-/// terminal flag.
-const TRANSITION_BYTES: u128 = 4 * (2 * snn::OBS_DIM as u128 + snn::ACTION_DIM as u128 + 2);
+/// terminal flag, horizon (4 bytes each).
+const TRANSITION_BYTES: u128 = 4 * (2 * snn::OBS_DIM as u128 + snn::ACTION_DIM as u128 + 3);
 
 fn range(field: &'static str, value: impl ToString, allowed: &'static str) -> ConfigError {
     ConfigError::Range {
@@ -386,6 +389,9 @@ impl TrainConfig {
                 self.curriculum_successes,
                 "must be in [0, curriculum_window] with curriculum_window ≥ 1",
             ));
+        }
+        if !(1..=crate::nstep::MAX_N_STEP).contains(&self.n_step) {
+            return Err(range("n_step", self.n_step, "must be in 1..=32"));
         }
         if !self.progress_reward.is_finite() {
             return Err(range(
@@ -648,6 +654,10 @@ mod tests {
         );
         let e = bad("[[mix]]\nkind = \"rooms\"\nscenario = \"a.toml\"\n");
         assert!(e.contains("not both"), "{e}");
+        let e = bad("n_step = 0\n");
+        assert!(e.contains("n_step") && e.contains("1..=32"), "{e}");
+        let e = bad("n_step = 33\n");
+        assert!(e.contains("n_step"), "{e}");
         let e = bad("train_lidar_noise = -0.1\n");
         assert!(e.contains("train_lidar_noise"), "{e}");
     }

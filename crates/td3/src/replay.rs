@@ -19,6 +19,9 @@ pub struct Batch {
     /// `[size]` 1.0 where the episode *terminated* (goal, collision), else 0.0. A time-limit
     /// truncation is stored as 0.0 so the target still bootstraps from `next_obs`.
     pub terminated: Vec<f32>,
+    /// `[size]` environment steps between `obs` and `next_obs` (1, or up to `n_step` for an
+    /// n-step return): the target bootstraps with γ to this power.
+    pub horizon: Vec<u32>,
 }
 
 /// Replay buffer of fixed capacity; once full, the oldest transition is overwritten.
@@ -32,6 +35,7 @@ pub struct ReplayBuffer {
     reward: Vec<f32>,
     next_obs: Vec<f32>,
     terminated: Vec<f32>,
+    horizon: Vec<u32>,
 }
 
 impl ReplayBuffer {
@@ -48,6 +52,7 @@ impl ReplayBuffer {
             reward: vec![0.0; capacity],
             next_obs: vec![0.0; capacity * OBS_DIM],
             terminated: vec![0.0; capacity],
+            horizon: vec![1; capacity],
         }
     }
 
@@ -60,6 +65,20 @@ impl ReplayBuffer {
         reward: f32,
         next_obs: &[f32],
         terminated: bool,
+    ) {
+        self.push_n(obs, action, reward, next_obs, terminated, 1);
+    }
+
+    /// Stores one transition spanning `horizon` environment steps (an n-step return in
+    /// `reward`, `next_obs` the state `horizon` steps on; see [`crate::nstep::NStep`]).
+    pub fn push_n(
+        &mut self,
+        obs: &[f32],
+        action: &[f32],
+        reward: f32,
+        next_obs: &[f32],
+        terminated: bool,
+        horizon: u32,
     ) {
         assert_eq!(obs.len(), OBS_DIM, "push: obs must have 24 values");
         assert_eq!(
@@ -74,6 +93,7 @@ impl ReplayBuffer {
         self.action[i * ACTION_DIM..(i + 1) * ACTION_DIM].copy_from_slice(action);
         self.reward[i] = reward;
         self.terminated[i] = if terminated { 1.0 } else { 0.0 };
+        self.horizon[i] = horizon;
         self.next = (i + 1) % self.capacity;
         self.len = (self.len + 1).min(self.capacity);
     }
@@ -105,6 +125,7 @@ impl ReplayBuffer {
         batch.action.resize(size * ACTION_DIM, 0.0);
         batch.reward.resize(size, 0.0);
         batch.terminated.resize(size, 0.0);
+        batch.horizon.resize(size, 1);
         for r in 0..size {
             let i = rng.random_range(0..self.len);
             batch.obs[r * OBS_DIM..(r + 1) * OBS_DIM]
@@ -115,6 +136,7 @@ impl ReplayBuffer {
                 .copy_from_slice(&self.action[i * ACTION_DIM..(i + 1) * ACTION_DIM]);
             batch.reward[r] = self.reward[i];
             batch.terminated[r] = self.terminated[i];
+            batch.horizon[r] = self.horizon[i];
         }
     }
 

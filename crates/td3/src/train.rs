@@ -5,7 +5,7 @@
 
 use crate::curriculum::Curriculum;
 use crate::evaluate::{EvalSummary, evaluate};
-use crate::{ConfigError, Explorer, ReplayBuffer, Td3, TrainConfig, UpdateStats};
+use crate::{ConfigError, Explorer, NStep, ReplayBuffer, Td3, TrainConfig, UpdateStats};
 use navsim::{Env, NavError, Scenario, WorldMix, WorldSource};
 use serde::{Deserialize, Serialize};
 
@@ -182,6 +182,8 @@ pub struct Trainer {
     pub agent: Td3,
     explorer: Explorer,
     replay: ReplayBuffer,
+    /// Folds rewards into n-step transitions before they reach `replay`.
+    nstep: NStep,
     env: Env,
     /// Training worlds drawn per episode (`[[mix]]`); `None`: every episode in `env`'s.
     mix: Option<WorldMix>,
@@ -288,11 +290,13 @@ impl Trainer {
         };
         let obs: Vec<f32> = env.obs().iter().map(|v| *v as f32).collect();
         let next_obs = obs.clone();
+        let nstep = NStep::new(cfg.n_step, cfg.gamma);
         Ok(Trainer {
             cfg,
             agent,
             explorer,
             replay,
+            nstep,
             env,
             mix,
             mix_episodes,
@@ -413,10 +417,17 @@ impl Trainer {
         let reward = out.reward as f32
             + navsim::episode::progress_bonus(cfg.progress_reward, goal_before, goal_after);
 
-        // 3. Store. Easy to overlook: only a terminal state cuts the bootstrap; a
-        //    truncation at max_steps is stored as non-terminal.
-        self.replay
-            .push(&self.obs, &action, reward, &self.next_obs, out.terminated);
+        // 3. Store (through the n-step window). Easy to overlook: only a terminal state cuts
+        //    the bootstrap; a truncation at max_steps is stored as non-terminal.
+        self.nstep.push(
+            &mut self.replay,
+            &self.obs,
+            &action,
+            reward,
+            &self.next_obs,
+            out.terminated,
+            out.done(),
+        );
         std::mem::swap(&mut self.obs, &mut self.next_obs);
         if out.done() {
             self.acc.episodes += 1;

@@ -28,17 +28,16 @@ fn entry(kind: MixKind, weight: f64) -> MixEntry {
     }
 }
 
+/// The bundled arena: the evaluation scenario and a mix entry of the tests below.
+const ARENA: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenarios/arena.toml");
+
 fn arena() -> Scenario {
-    Scenario::from_file(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../scenarios/arena.toml"
-    ))
-    .unwrap()
+    Scenario::from_file(ARENA).unwrap()
 }
 
 #[test]
 fn episodes_follow_the_weights_and_the_seed() {
-    let file = concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenarios/arena.toml").to_string();
+    let file = ARENA.to_string();
     let mix = vec![
         MixEntry {
             scenario: Some(file),

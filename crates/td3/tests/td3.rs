@@ -41,12 +41,30 @@ fn td_target_takes_min_of_twins_and_masks_terminals() {
     td_targets(
         &[1.0, 2.0, 3.0],
         &[0.0, 1.0, 0.0],
+        &[1, 1, 1],
         &[10.0, 5.0, -1.0],
         &[8.0, 7.0, -2.0],
         0.5,
         &mut y,
     );
     assert_eq!(y, vec![5.0, 2.0, 2.0]);
+}
+
+/// An n-step transition bootstraps with γʰ: γ = 0.5, h = 3 → 1 + 0.125·min(16, 24) = 3;
+/// h = 2 and terminated → 7 (no bootstrap).
+#[test]
+fn n_step_target_discounts_by_the_horizon() {
+    let mut y = Vec::new();
+    td_targets(
+        &[1.0, 7.0],
+        &[0.0, 1.0],
+        &[3, 2],
+        &[16.0, 9.0],
+        &[24.0, 9.0],
+        0.5,
+        &mut y,
+    );
+    assert_eq!(y, vec![3.0, 7.0]);
 }
 
 /// A time-limit truncation is stored as not terminated, so its target bootstraps.
@@ -60,6 +78,7 @@ fn truncation_bootstraps_through_the_replay_buffer() {
     td_targets(
         &batch.reward,
         &batch.terminated,
+        &batch.horizon,
         &[4.0],
         &[6.0],
         0.99,
