@@ -596,6 +596,35 @@ impl TrainConfig {
 mod tests {
     use super::*;
 
+    /// The shipped training configs parse, and differ from `default.toml` only where their
+    /// headers say (3-step returns; 400 × 300 Critics).
+    #[test]
+    fn shipped_screen_configs_change_only_their_lever() {
+        let read = |name: &str| {
+            let path = format!("{}/../../configs/{name}", env!("CARGO_MANIFEST_DIR"));
+            let text = std::fs::read_to_string(&path).unwrap();
+            TrainConfig::from_toml_str(&text).unwrap_or_else(|e| panic!("{path}: {e}"))
+        };
+        let default = read("default.toml");
+        assert_eq!(default.n_step, 1);
+        let n3 = read("nstep3.toml");
+        assert_eq!(
+            n3,
+            TrainConfig {
+                n_step: 3,
+                ..default.clone()
+            }
+        );
+        let small = read("nstep3-critic400.toml");
+        assert_eq!(
+            small,
+            TrainConfig {
+                critic_hidden: [400, 300],
+                ..n3
+            }
+        );
+    }
+
     #[test]
     fn defaults_round_trip_and_partial_files_fill_in() {
         let d = TrainConfig::default();
