@@ -193,7 +193,9 @@ impl Lidar {
             if let Some(n) = &noise {
                 r += n.sample(rng);
             }
-            *o = r.clamp(self.range_min, self.range_max);
+            // `+ 0.0` turns a −0.0 into +0.0 and changes nothing else: a ray that starts on a
+            // surface reads 0, and the broad phases must agree on it to the bit.
+            *o = r.clamp(self.range_min, self.range_max) + 0.0;
         }
     }
 
