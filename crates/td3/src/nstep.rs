@@ -80,14 +80,9 @@ impl NStep {
     /// Stores the oldest pending step with the discounted sum of all pending rewards and
     /// drops it. Summed from the newest back, so a window of one stores `r` itself.
     fn emit(&mut self, replay: &mut ReplayBuffer, next_obs: &[f32], terminated: bool) {
-        let mut ret = 0.0f32;
-        for (k, p) in self.pending.iter().rev().enumerate() {
-            ret = if k == 0 {
-                p.reward
-            } else {
-                p.reward + self.gamma * ret
-            };
-        }
+        let ret = (self.pending.iter().rev().map(|p| p.reward))
+            .reduce(|later, r| r + self.gamma * later)
+            .expect("emit with nothing pending");
         let horizon = self.pending.len() as u32;
         let first = self.pending.pop_front().expect("emit with nothing pending");
         replay.push_n(
@@ -98,11 +93,6 @@ impl NStep {
             terminated,
             horizon,
         );
-    }
-
-    /// Drops the pending steps (a restart that abandons the episode).
-    pub fn clear(&mut self) {
-        self.pending.clear();
     }
 }
 
