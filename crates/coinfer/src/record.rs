@@ -49,6 +49,23 @@ impl Recording {
         self.inputs.first().map_or(0, Vec::len)
     }
 
+    /// Fraction of the software's channel-samples that spike (0 for an empty recording).
+    pub fn firing_rate(&self) -> f64 {
+        let total = self.samples() * self.channels();
+        if total == 0 {
+            return 0.0;
+        }
+        let on = self.expected.iter().flatten().filter(|&&s| s).count();
+        on as f64 / total as f64
+    }
+
+    /// Channels that spike at every sample: they carry no information about the input.
+    pub fn always_on_channels(&self) -> usize {
+        (0..self.channels())
+            .filter(|&c| self.samples() > 0 && self.expected.iter().all(|row| row[c]))
+            .count()
+    }
+
     /// Channel `c`'s input sequence.
     pub fn channel_inputs(&self, c: usize) -> Vec<f64> {
         self.inputs.iter().map(|r| r[c]).collect()
@@ -107,4 +124,42 @@ pub fn record_task(
         reached,
         collided,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn recording(expected: Vec<Vec<bool>>) -> Recording {
+        Recording {
+            inputs: expected
+                .iter()
+                .map(|r| r.iter().map(|&s| if s { 2.0 } else { 0.0 }).collect())
+                .collect(),
+            expected,
+            observations: vec![],
+            actions: vec![],
+            start: (0.0, 0.0, 0.0),
+            goal: (1.0, 0.0),
+            path: vec![],
+            steps_per_control: 1,
+            v_th: 1.0,
+            reached: false,
+            collided: false,
+        }
+    }
+
+    /// 3 samples × 3 channels, 5 spikes: channel 0 always on, channel 1 twice, channel 2 never.
+    #[test]
+    fn firing_rate_and_always_on_channels_count_by_hand() {
+        let r = recording(vec![
+            vec![true, true, false],
+            vec![true, false, false],
+            vec![true, true, false],
+        ]);
+        assert_eq!(r.firing_rate(), 5.0 / 9.0);
+        assert_eq!(r.always_on_channels(), 1);
+        let empty = recording(vec![]);
+        assert_eq!((empty.firing_rate(), empty.always_on_channels()), (0.0, 0));
+    }
 }

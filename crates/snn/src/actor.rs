@@ -62,6 +62,8 @@ struct Cache {
     u2: Vec<f32>,
     s2: Vec<f32>,
     o3: Vec<f32>,
+    /// The action before tanh, `[batch, 2]`.
+    pre: Vec<f32>,
     action: Vec<f32>,
 }
 
@@ -81,6 +83,7 @@ impl Cache {
             v.resize(t * batch * cfg.h2, 0.0);
         }
         self.o3.resize(t * batch * ACTION_DIM, 0.0);
+        self.pre.resize(batch * ACTION_DIM, 0.0);
         self.action.resize(batch * ACTION_DIM, 0.0);
     }
 }
@@ -104,6 +107,58 @@ pub struct ActorTaps {
     pub layer2_current: Vec<f32>,
     /// Layer-2 spikes (0 or 1), `[T, h2]` time-major.
     pub layer2_spikes: Vec<f32>,
+}
+
+/// Extra terms of the Actor loss, each off at 0 (the default: the paper's loss). `preact`
+/// keeps tanh out of saturation; `margin` and `rate` are hardware-aware terms for the laser
+/// array that replaces layer 2, whose spikes are uncertain only for currents near V_th.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ActorPenalties {
+    /// λ of `λ · mean(z²)`, `z` the action before tanh (mean over the batch and both
+    /// components).
+    pub preact: f32,
+    /// λ of the margin term `λ · mean(max(0, 1 − |i₂ − V_th| / (w · V_th)))` over every
+    /// layer-2 input current `i₂`: a tent that is 1 at the threshold and 0 outside the band,
+    /// so its gradient pushes currents inside the band out of it.
+    pub margin: f32,
+    /// `w`: half-width of that band, relative to V_th (e.g. 0.02).
+    pub margin_width: f32,
+    /// λ of `λ · max(0, r − r*)²`, `r` the mean layer-2 firing rate, through the surrogate
+    /// (a saturated layer 2 makes most lasers fire at every step and carry no information).
+    pub rate: f32,
+    /// `r*`, the rate above which the rate term acts.
+    pub rate_target: f32,
+}
+
+impl ActorPenalties {
+    /// `d_s2 += ∂(rate term)/∂s₂`, uniform over the spikes.
+    fn add_rate_grad(&self, s2: &[f32], d_s2: &mut [f32]) {
+        if self.rate == 0.0 || s2.is_empty() {
+            return;
+        }
+        let n = s2.len() as f32;
+        let excess = s2.iter().sum::<f32>() / n - self.rate_target;
+        if excess > 0.0 {
+            let k = 2.0 * self.rate * excess / n;
+            d_s2.iter_mut().for_each(|d| *d += k);
+        }
+    }
+
+    /// `d_i2 += ∂(margin term)/∂i₂`: `∓λ / (N w V_th)` inside the band, 0 outside.
+    fn add_margin_grad(&self, i2: &[f32], v_th: f32, d_i2: &mut [f32]) {
+        if self.margin == 0.0 || i2.is_empty() {
+            return;
+        }
+        let width = self.margin_width * v_th;
+        let k = self.margin / (i2.len() as f32 * width);
+        for (d, &i) in d_i2.iter_mut().zip(i2) {
+            let x = i - v_th;
+            if x.abs() < width {
+                // The tent falls away from V_th: descending it moves x away from 0.
+                *d -= k * x.signum();
+            }
+        }
+    }
 }
 
 /// The spiking Actor (see the crate docs for the exact computation).
@@ -207,14 +262,15 @@ impl SpikingActor {
         self.lif2.forward(&c.i2, t, &mut c.s2, &mut c.u2);
         self.fc3.forward(&c.s2, t * batch, &mut c.o3);
         // Decode: mean over T, then tanh.
-        c.action.fill(0.0);
+        c.pre.fill(0.0);
         for step in c.o3.chunks_exact(batch * ACTION_DIM) {
-            for (a, o) in c.action.iter_mut().zip(step) {
-                *a += o;
+            for (z, o) in c.pre.iter_mut().zip(step) {
+                *z += o;
             }
         }
-        for a in &mut c.action {
-            *a = (*a / t as f32).tanh();
+        for (a, z) in c.action.iter_mut().zip(&mut c.pre) {
+            *z /= t as f32;
+            *a = z.tanh();
         }
     }
 
@@ -222,6 +278,12 @@ impl SpikingActor {
     /// [`SpikingActor::forward`]: surrogate BPTT through both LIF layers, adding into the
     /// weight gradients. The gradient is not taken with respect to the observation.
     pub fn backward(&mut self, d_action: &[f32]) {
+        self.backward_with(d_action, &ActorPenalties::default());
+    }
+
+    /// [`SpikingActor::backward`] for the loss plus the terms of `penalties` (see
+    /// [`ActorPenalties`]), evaluated at the activations of the last forward.
+    pub fn backward_with(&mut self, d_action: &[f32], penalties: &ActorPenalties) {
         let (c, g) = (&self.cache, &mut self.grads);
         let (b, t) = (c.batch, self.config.steps);
         assert_eq!(
@@ -232,6 +294,12 @@ impl SpikingActor {
         // tanh, then the mean: every step gets the same gradient, divided by T.
         let mut dz = d_action.to_vec();
         activation::tanh_backward(&c.action, &mut dz);
+        if penalties.preact != 0.0 {
+            let k = 2.0 * penalties.preact / c.pre.len() as f32;
+            for (d, z) in dz.iter_mut().zip(&c.pre) {
+                *d += k * z;
+            }
+        }
         g.d_o3.resize(t * b * ACTION_DIM, 0.0);
         for step in g.d_o3.chunks_exact_mut(b * ACTION_DIM) {
             for (d, z) in step.iter_mut().zip(&dz) {
@@ -243,7 +311,9 @@ impl SpikingActor {
         g.d_s1.resize(c.s1.len(), 0.0);
         g.d_i1.resize(c.i1.len(), 0.0);
         self.fc3.backward(&c.s2, &g.d_o3, t * b, Some(&mut g.d_s2));
+        penalties.add_rate_grad(&c.s2, &mut g.d_s2);
         self.lif2.backward(&c.u2, &g.d_s2, t, &mut g.d_i2);
+        penalties.add_margin_grad(&c.i2, self.config.v_th, &mut g.d_i2);
         self.fc2.backward(&c.s1, &g.d_i2, t * b, Some(&mut g.d_s1));
         self.lif1.backward(&c.u1, &g.d_s1, t, &mut g.d_i1); // summed over T: current repeated
         self.fc1.backward(&c.x, &g.d_i1, b, None);

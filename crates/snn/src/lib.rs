@@ -78,7 +78,7 @@ pub mod encoding;
 pub mod infer;
 pub mod model_file;
 
-pub use actor::{ACTION_DIM, ActorConfig, ActorTaps, SpikingActor};
+pub use actor::{ACTION_DIM, ActorConfig, ActorPenalties, ActorTaps, SpikingActor};
 pub use encoding::{InputEncoding, OBS_DIM};
 pub use infer::ActorInference;
 pub use nn::{Surrogate, TensorIoError};

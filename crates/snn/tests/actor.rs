@@ -4,7 +4,7 @@ use nn::tensorio;
 use nn::{Dense, Surrogate};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use snn::{ActorConfig, InputEncoding, OBS_DIM, SpikingActor};
+use snn::{ActorConfig, ActorPenalties, InputEncoding, OBS_DIM, SpikingActor};
 
 fn tiny_config(steps: usize) -> ActorConfig {
     ActorConfig {
@@ -50,6 +50,70 @@ fn actor_matches_hand_computation() {
     let a = actor.forward(&batch, 2).to_vec();
     assert!((a[1] - taps.action[1]).abs() < 1e-6 && (a[3] - taps.action[1]).abs() < 1e-6);
     assert_eq!(actor.firing_rates(), (0.5, 0.75));
+}
+
+/// The hand-computed Actor above (T = 2, batch 1, h1 = h2 = 2, obs = e₀).
+fn hand_actor() -> (SpikingActor, [f32; OBS_DIM]) {
+    let mut w1 = vec![0.0; 2 * OBS_DIM];
+    w1[0] = 1.2;
+    w1[OBS_DIM] = 0.6;
+    let fc1 = Dense::from_weights(w1, 2, OBS_DIM, None);
+    let fc2 = Dense::from_weights(vec![1.5, 0.0, 0.8, 2.0], 2, 2, None);
+    let fc3 = Dense::from_weights(vec![0.5, -1.0, 0.25, 0.75], 2, 2, None);
+    let mut obs = [0.0; OBS_DIM];
+    obs[0] = 1.0;
+    (
+        SpikingActor::from_layers(tiny_config(2), fc1, fc2, fc3),
+        obs,
+    )
+}
+
+/// Pre-tanh penalty on the hand Actor: z = [0, 0.625], so with no loss gradient
+/// dL/dz = 2λz / 2 = [0, 0.625λ], each step gets half of it, and
+/// dW3[j][k] = Σ_t (dL/dz_j / 2) · s2[t][k] with s2 = [1, 0], [1, 1]: row 1 = [0.625λ, 0.3125λ].
+#[test]
+fn preact_penalty_gradient_matches_hand_computation() {
+    let (mut actor, obs) = hand_actor();
+    actor.forward(&obs, 1);
+    actor.zero_grad();
+    let penalties = ActorPenalties {
+        preact: 2.0,
+        ..ActorPenalties::default()
+    };
+    actor.backward_with(&[0.0, 0.0], &penalties);
+    let g3 = &actor.fc3.weight.grad;
+    for (g, w) in g3.iter().zip([0.0, 0.0, 1.25, 0.625]) {
+        assert!((g - w).abs() < 1e-6, "{g3:?}");
+    }
+    // Without penalties the same zero loss gradient moves nothing.
+    actor.zero_grad();
+    actor.backward(&[0.0, 0.0]);
+    assert!(actor.params().all(|p| p.grad.iter().all(|g| *g == 0.0)));
+}
+
+/// Margin term on the hand Actor: i2 = [1.5, 0.8] at both steps, V_th = 1, band w = 0.6: both
+/// inside, 0.5 above and 0.2 below, N = 4 currents, k = λ / (N w) = 0.5 for λ = 1.2. So
+/// dL/di2 = [−0.5, +0.5] per step and dW2[j][i] = Σ_t dL/di2[t][j] · s1[t][i] with s1 = [1, 0]:
+/// [−1, 0, 1, 0]. Descending it raises 1.5 and lowers 0.8, both away from V_th.
+/// A band of 0.4 holds only 0.8: row 0 gets nothing.
+#[test]
+fn margin_penalty_gradient_matches_hand_computation() {
+    for (width, want) in [(0.6, [-1.0, 0.0, 1.0, 0.0]), (0.4, [0.0, 0.0, 1.5, 0.0])] {
+        let (mut actor, obs) = hand_actor();
+        actor.forward(&obs, 1);
+        actor.zero_grad();
+        let penalties = ActorPenalties {
+            margin: 1.2,
+            margin_width: width,
+            ..ActorPenalties::default()
+        };
+        actor.backward_with(&[0.0, 0.0], &penalties);
+        let g2 = &actor.fc2.weight.grad;
+        for (g, w) in g2.iter().zip(want) {
+            assert!((g - w).abs() < 1e-5, "w = {width}: {g2:?}");
+        }
+        assert!(actor.fc3.weight.grad.iter().all(|g| *g == 0.0));
+    }
 }
 
 fn random_obs(rng: &mut impl Rng, batch: usize) -> Vec<f32> {
@@ -138,6 +202,68 @@ fn actor_backward_matches_finite_differences() {
                     li + 1
                 );
             }
+        }
+    }
+}
+
+/// The rate and pre-tanh terms against central differences on the smooth Actor (as above):
+/// L = λr · max(0, r − r*)² + λp · mean(z²), r = mean layer-2 firing, z = atanh(action).
+#[test]
+fn rate_and_preact_penalties_match_finite_differences() {
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    let cfg = ActorConfig {
+        h1: 6,
+        h2: 5,
+        steps: 2,
+        ..ActorConfig::default()
+    };
+    let mut actor = SpikingActor::new(cfg, &mut rng);
+    for lif in [&mut actor.lif1, &mut actor.lif2] {
+        lif.smooth_forward = true;
+        lif.detach_reset = false;
+    }
+    actor.fc1.weight.value.iter_mut().for_each(|w| *w *= 4.0);
+    actor.fc2.weight.value.iter_mut().for_each(|w| *w *= 3.0);
+    let batch = 3;
+    let obs = random_obs(&mut rng, batch);
+    let penalties = ActorPenalties {
+        preact: 0.7,
+        rate: 3.0,
+        rate_target: 0.05,
+        ..ActorPenalties::default()
+    };
+    let loss = |a: &mut SpikingActor| -> f64 {
+        let z: Vec<f64> = a
+            .forward(&obs, batch)
+            .iter()
+            .map(|&x| (x as f64).atanh())
+            .collect();
+        let r = a.firing_rates().1 as f64;
+        let excess = (r - penalties.rate_target as f64).max(0.0);
+        penalties.rate as f64 * excess * excess
+            + penalties.preact as f64 * z.iter().map(|z| z * z).sum::<f64>() / z.len() as f64
+    };
+    loss(&mut actor);
+    assert!(actor.firing_rates().1 > 0.1, "the rate term must be active");
+    actor.zero_grad();
+    actor.backward_with(&vec![0.0; batch * 2], &penalties);
+    let analytic: Vec<Vec<f32>> = actor.params().map(|p| p.grad.clone()).collect();
+    let eps = 1e-3;
+    for (li, want) in analytic.iter().enumerate() {
+        let scale = want.iter().fold(0.0f32, |m, g| m.max(g.abs()));
+        assert!(scale > 1e-4, "layer {li}: zero gradient proves nothing");
+        for (i, &g) in want.iter().enumerate() {
+            let mut probe = actor.clone();
+            probe.params_mut().nth(li).unwrap().value[i] += eps;
+            let up = loss(&mut probe);
+            probe.params_mut().nth(li).unwrap().value[i] -= 2.0 * eps;
+            let down = loss(&mut probe);
+            let num = ((up - down) / (2.0 * eps as f64)) as f32;
+            assert!(
+                (num - g).abs() <= 1e-2 * scale + 1e-4,
+                "fc{} w[{i}]: backward {g}, numeric {num}",
+                li + 1
+            );
         }
     }
 }

@@ -8,7 +8,7 @@ use nn::{Adam, polyak_params};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
-use snn::{ACTION_DIM, SpikingActor};
+use snn::{ACTION_DIM, ActorPenalties, SpikingActor};
 
 /// The TD3 hyperparameters the update uses.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -25,6 +25,8 @@ pub struct Td3Params {
     pub noise_clip: f32,
     /// Critic updates per Actor update.
     pub policy_delay: u32,
+    /// Extra terms of the Actor loss (pre-tanh, layer-2 margin and rate; all 0 = off).
+    pub penalties: ActorPenalties,
 }
 
 /// What one update measured (for logs and `metrics.csv`).
@@ -179,6 +181,7 @@ impl Td3 {
             policy_noise: cfg.policy_noise,
             noise_clip: cfg.noise_clip,
             policy_delay: cfg.policy_delay,
+            penalties: cfg.actor_penalties(),
         };
         Ok(Self::from_networks(
             actor,
@@ -343,8 +346,9 @@ impl Td3 {
             return stats;
         }
 
-        // Delayed Actor step: loss −mean Q1(s, π(s)). Its gradient reaches the Actor through
-        // Q1's action input (Critic weights untouched), then surrogate BPTT.
+        // Delayed Actor step: loss −mean Q1(s, π(s)) (+ the penalties' terms).
+        // Its gradient reaches the Actor through Q1's action input (Critic weights
+        // untouched), then surrogate BPTT.
         let action = self.actor.forward(&b.obs, n);
         let q = self.critic1.forward(&b.obs, action, n);
         stats.actor_loss = Some(-q.iter().sum::<f32>() / n as f32);
@@ -353,7 +357,7 @@ impl Td3 {
         s.dq1.resize(n, -1.0 / n as f32);
         let d_action = self.critic1.backward_action(&s.dq1);
         self.actor.zero_grad();
-        self.actor.backward(d_action);
+        self.actor.backward_with(d_action, &p.penalties);
         self.actor_opt.step(self.actor.params_mut());
         // Easy to overlook: project onto W ≥ 0 after every Actor step (hardware constraint).
         self.actor.project();

@@ -1,7 +1,7 @@
 //! Every hyperparameter of a training run, in one struct that maps onto a TOML file.
 
 use serde::{Deserialize, Serialize};
-use snn::{ActorConfig, InputEncoding, Surrogate};
+use snn::{ActorConfig, ActorPenalties, InputEncoding, Surrogate};
 
 /// A hyperparameter that is out of range, named with the allowed range.
 #[derive(Debug, thiserror::Error)]
@@ -137,6 +137,22 @@ pub struct TrainConfig {
     pub noise_clip: f32,
     /// Critic updates per Actor (and target) update.
     pub policy_delay: u32,
+    /// Weight λ of `λ · mean(z²)` added to the Actor loss, `z` the action before tanh (the
+    /// mean over T of `fc3`). Keeps the output out of tanh's flat tails, where the Critic's
+    /// gradient no longer reaches the Actor and a policy can freeze on a constant saturated
+    /// action (0 = off, the paper's loss).
+    pub preact_penalty: f32,
+    /// Hardware-aware: weight of the layer-2 margin term, a tent over the band
+    /// `|i₂ − V_th| < layer2_margin_width · V_th` averaged over every layer-2 current. The
+    /// laser array's spikes are uncertain only inside that band (0 = off).
+    pub layer2_margin_penalty: f32,
+    /// Half-width of that band, relative to V_th.
+    pub layer2_margin_width: f32,
+    /// Hardware-aware: weight of `max(0, r − layer2_rate_target)²`, `r` the mean layer-2
+    /// firing rate (0 = off). A saturated layer 2 fires every laser at every step.
+    pub layer2_rate_penalty: f32,
+    /// Firing rate of layer 2 above which the rate term acts.
+    pub layer2_rate_target: f32,
     /// Exploration noise std at step 0.
     pub expl_noise_start: f32,
     /// Exploration noise std after the decay.
@@ -238,6 +254,11 @@ impl Default for TrainConfig {
             policy_noise: 0.2,
             noise_clip: 0.5,
             policy_delay: 2,
+            preact_penalty: 0.0,
+            layer2_margin_penalty: 0.0,
+            layer2_margin_width: 0.02,
+            layer2_rate_penalty: 0.0,
+            layer2_rate_target: 0.8,
             expl_noise_start: 1.0,
             expl_noise_end: 0.1,
             expl_noise_decay_steps: 500_000,
@@ -392,6 +413,29 @@ impl TrainConfig {
         }
         if !(1..=crate::nstep::MAX_N_STEP).contains(&self.n_step) {
             return Err(range("n_step", self.n_step, "must be in 1..=32"));
+        }
+        for (key, v) in [
+            ("preact_penalty", self.preact_penalty),
+            ("layer2_margin_penalty", self.layer2_margin_penalty),
+            ("layer2_rate_penalty", self.layer2_rate_penalty),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(range(key, v, "must be finite and ≥ 0"));
+            }
+        }
+        if !(self.layer2_margin_width > 0.0 && self.layer2_margin_width <= 1.0) {
+            return Err(range(
+                "layer2_margin_width",
+                self.layer2_margin_width,
+                "must be in (0, 1]",
+            ));
+        }
+        if !(0.0..=1.0).contains(&self.layer2_rate_target) {
+            return Err(range(
+                "layer2_rate_target",
+                self.layer2_rate_target,
+                "must be in [0, 1]",
+            ));
         }
         if !self.progress_reward.is_finite() {
             return Err(range(
@@ -563,6 +607,17 @@ impl TrainConfig {
         }
     }
 
+    /// The extra terms of the Actor loss these hyperparameters ask for.
+    pub fn actor_penalties(&self) -> ActorPenalties {
+        ActorPenalties {
+            preact: self.preact_penalty,
+            margin: self.layer2_margin_penalty,
+            margin_width: self.layer2_margin_width,
+            rate: self.layer2_rate_penalty,
+            rate_target: self.layer2_rate_target,
+        }
+    }
+
     /// The Actor these hyperparameters describe.
     pub fn actor_config(&self) -> Result<ActorConfig, ConfigError> {
         let surrogate = match self.surrogate {
@@ -620,7 +675,25 @@ mod tests {
             small,
             TrainConfig {
                 critic_hidden: [400, 300],
+                ..n3.clone()
+            }
+        );
+        let preact = read("nstep3-preact.toml");
+        assert_eq!(
+            preact.clone(),
+            TrainConfig {
+                preact_penalty: 0.01,
                 ..n3
+            }
+        );
+        assert_eq!(
+            read("hw-aware.toml"),
+            TrainConfig {
+                layer2_margin_penalty: 1.0,
+                layer2_margin_width: 0.02,
+                layer2_rate_penalty: 20.0,
+                layer2_rate_target: 0.7,
+                ..preact
             }
         );
     }
@@ -687,6 +760,28 @@ mod tests {
         assert!(e.contains("n_step") && e.contains("1..=32"), "{e}");
         let e = bad("n_step = 33\n");
         assert!(e.contains("n_step"), "{e}");
+        for key in [
+            "preact_penalty",
+            "layer2_margin_penalty",
+            "layer2_rate_penalty",
+        ] {
+            for v in ["-0.1", "nan", "inf"] {
+                let e = bad(&format!("{key} = {v}\n"));
+                assert!(e.contains(key) && e.contains("≥ 0"), "{e}");
+            }
+        }
+        for v in ["0.0", "1.5", "nan"] {
+            let e = bad(&format!("layer2_margin_width = {v}\n"));
+            assert!(
+                e.contains("layer2_margin_width") && e.contains("(0, 1]"),
+                "{e}"
+            );
+        }
+        let e = bad("layer2_rate_target = 1.2\n");
+        assert!(
+            e.contains("layer2_rate_target") && e.contains("[0, 1]"),
+            "{e}"
+        );
         let e = bad("train_lidar_noise = -0.1\n");
         assert!(e.contains("train_lidar_noise"), "{e}");
     }

@@ -80,6 +80,10 @@ pub struct CoinferStudy {
     pub error_by_margin: coinfer::compare::ErrorByMargin,
     /// Channel-samples within the margin of V_th.
     pub near_threshold: usize,
+    /// Fraction of the software's layer-2 channel-samples that spike.
+    pub layer2_firing: f64,
+    /// Layer-2 channels that spike at every sample of the task.
+    pub layer2_always_on_channels: usize,
     /// The margin.
     pub margin: f64,
     /// Per re-simulated channel: does the ideal laser agree with the expected spikes.
@@ -219,6 +223,8 @@ pub fn study(a: &CoinferOptions) -> Result<CoinferStudy> {
         "score": off.score,
         "margin": a.margin,
         "near_threshold": off.near_threshold,
+        "layer2_firing": rec.firing_rate(),
+        "layer2_always_on_channels": rec.always_on_channels(),
         "mismatches": mismatches.iter().map(|m| json!({
             "sample": m.sample, "channel": m.channel, "sign": m.sign,
             "u": rec.inputs[m.sample][m.channel],
@@ -258,6 +264,8 @@ pub fn study(a: &CoinferOptions) -> Result<CoinferStudy> {
         score: off.score,
         error_by_margin: by_margin,
         near_threshold: off.near_threshold,
+        layer2_firing: rec.firing_rate(),
+        layer2_always_on_channels: rec.always_on_channels(),
         margin: a.margin,
         resimulation_agrees: resim,
         energy,

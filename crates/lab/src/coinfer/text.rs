@@ -34,6 +34,13 @@ pub fn study_text(st: &CoinferStudy) -> String {
             ""
         }
     );
+    let _ = writeln!(
+        t,
+        "layer 2 fires at {:.1}% of channel-samples; {} of {} channels at every sample",
+        100.0 * st.layer2_firing,
+        st.layer2_always_on_channels,
+        s.channels
+    );
     let _ = writeln!(t, "mismatches by |u − V_th| / V_th:");
     for b in &st.error_by_margin.bins {
         let _ = writeln!(
