@@ -131,6 +131,50 @@ fn random_obs(rng: &mut impl Rng, batch: usize) -> Vec<f32> {
         .collect()
 }
 
+/// The smooth surrogate as spike function and the reset differentiated, so the forward is
+/// smooth and backward is its exact gradient; larger weights so the currents reach the
+/// threshold region.
+fn make_smooth(actor: &mut SpikingActor) {
+    for lif in [&mut actor.lif1, &mut actor.lif2] {
+        lif.smooth_forward = true;
+        lif.detach_reset = false;
+    }
+    actor.fc1.weight.value.iter_mut().for_each(|w| *w *= 4.0);
+    actor.fc2.weight.value.iter_mut().for_each(|w| *w *= 3.0);
+}
+
+/// Every weight gradient in `analytic` (one per tensor, in `params` order) against central
+/// differences of `loss`, to 1% of the tensor's largest gradient.
+fn assert_matches_central_differences(
+    actor: &SpikingActor,
+    analytic: &[Vec<f32>],
+    loss: impl Fn(&mut SpikingActor) -> f64,
+    label: &str,
+) {
+    let eps = 1e-3;
+    for (li, want) in analytic.iter().enumerate() {
+        let scale = want.iter().fold(0.0f32, |m, g| m.max(g.abs()));
+        assert!(
+            scale > 1e-4,
+            "{label} layer {li}: zero gradient proves nothing"
+        );
+        for (i, &g) in want.iter().enumerate() {
+            let mut probe = actor.clone();
+            let w0 = probe.params().nth(li).unwrap().value[i];
+            probe.params_mut().nth(li).unwrap().value[i] = w0 + eps;
+            let up = loss(&mut probe);
+            probe.params_mut().nth(li).unwrap().value[i] = w0 - eps;
+            let down = loss(&mut probe);
+            let num = ((up - down) / (2.0 * eps as f64)) as f32;
+            assert!(
+                (num - g).abs() <= 1e-2 * scale + 1e-4,
+                "{label} fc{} w[{i}]: backward {g}, numeric {num}",
+                li + 1
+            );
+        }
+    }
+}
+
 /// Actor backward (tanh, mean over T, fc3, LIF2, fc2, LIF1, fc1) against central differences,
 /// with the smooth surrogate as spike function and the reset differentiated, so the forward is
 /// smooth and backward is its exact gradient.
@@ -151,13 +195,7 @@ fn actor_backward_matches_finite_differences() {
             ..ActorConfig::default()
         };
         let mut actor = SpikingActor::new(cfg, &mut rng);
-        for lif in [&mut actor.lif1, &mut actor.lif2] {
-            lif.smooth_forward = true;
-            lif.detach_reset = false;
-        }
-        // Larger weights so the currents reach the threshold region.
-        actor.fc1.weight.value.iter_mut().for_each(|w| *w *= 4.0);
-        actor.fc2.weight.value.iter_mut().for_each(|w| *w *= 3.0);
+        make_smooth(&mut actor);
         let batch = 3;
         let obs = random_obs(&mut rng, batch);
         let c: Vec<f32> = (0..batch * 2)
@@ -174,35 +212,7 @@ fn actor_backward_matches_finite_differences() {
         actor.zero_grad();
         actor.backward(&c);
         let analytic: Vec<Vec<f32>> = actor.params().map(|p| p.grad.clone()).collect();
-        let eps = 1e-3;
-        for (li, want) in analytic.iter().enumerate() {
-            let scale = want.iter().fold(0.0f32, |m, g| m.max(g.abs()));
-            assert!(
-                scale > 1e-4,
-                "T={steps} layer {li}: zero gradient proves nothing"
-            );
-            for (i, &g) in want.iter().enumerate() {
-                let mut probe = actor.clone();
-                let w = &mut probe.params_mut().nth(li).unwrap().value[i];
-                let w0 = *w;
-                *w = w0 + eps;
-                let up = loss(&mut probe);
-                *probe
-                    .params_mut()
-                    .nth(li)
-                    .unwrap()
-                    .value
-                    .get_mut(i)
-                    .unwrap() = w0 - eps;
-                let down = loss(&mut probe);
-                let num = ((up - down) / (2.0 * eps as f64)) as f32;
-                assert!(
-                    (num - g).abs() <= 1e-2 * scale + 1e-4,
-                    "T={steps} fc{} w[{i}]: backward {g}, numeric {num}",
-                    li + 1
-                );
-            }
-        }
+        assert_matches_central_differences(&actor, &analytic, loss, &format!("T={steps}"));
     }
 }
 
@@ -218,12 +228,7 @@ fn rate_and_preact_penalties_match_finite_differences() {
         ..ActorConfig::default()
     };
     let mut actor = SpikingActor::new(cfg, &mut rng);
-    for lif in [&mut actor.lif1, &mut actor.lif2] {
-        lif.smooth_forward = true;
-        lif.detach_reset = false;
-    }
-    actor.fc1.weight.value.iter_mut().for_each(|w| *w *= 4.0);
-    actor.fc2.weight.value.iter_mut().for_each(|w| *w *= 3.0);
+    make_smooth(&mut actor);
     let batch = 3;
     let obs = random_obs(&mut rng, batch);
     let penalties = ActorPenalties {
@@ -248,24 +253,7 @@ fn rate_and_preact_penalties_match_finite_differences() {
     actor.zero_grad();
     actor.backward_with(&vec![0.0; batch * 2], &penalties);
     let analytic: Vec<Vec<f32>> = actor.params().map(|p| p.grad.clone()).collect();
-    let eps = 1e-3;
-    for (li, want) in analytic.iter().enumerate() {
-        let scale = want.iter().fold(0.0f32, |m, g| m.max(g.abs()));
-        assert!(scale > 1e-4, "layer {li}: zero gradient proves nothing");
-        for (i, &g) in want.iter().enumerate() {
-            let mut probe = actor.clone();
-            probe.params_mut().nth(li).unwrap().value[i] += eps;
-            let up = loss(&mut probe);
-            probe.params_mut().nth(li).unwrap().value[i] -= 2.0 * eps;
-            let down = loss(&mut probe);
-            let num = ((up - down) / (2.0 * eps as f64)) as f32;
-            assert!(
-                (num - g).abs() <= 1e-2 * scale + 1e-4,
-                "fc{} w[{i}]: backward {g}, numeric {num}",
-                li + 1
-            );
-        }
-    }
+    assert_matches_central_differences(&actor, &analytic, loss, "penalties");
 }
 
 #[test]
