@@ -652,7 +652,7 @@ mod tests {
     use super::*;
 
     /// The shipped training configs parse, and differ from `default.toml` only where their
-    /// headers say (3-step returns; 400 × 300 Critics).
+    /// headers say (3-step returns; 400 × 300 Critics; the penalties; the mix of worlds).
     #[test]
     fn shipped_screen_configs_change_only_their_lever() {
         let read = |name: &str| {
@@ -684,6 +684,22 @@ mod tests {
             TrainConfig {
                 preact_penalty: 0.01,
                 ..n3
+            }
+        );
+        let mix = read("mix.toml");
+        assert_eq!(
+            mix,
+            TrainConfig {
+                mix: mix.mix.clone(),
+                ..default.clone()
+            }
+        );
+        assert_eq!(mix.mix.len(), 4);
+        assert_eq!(
+            read("nstep3-preact-mix.toml"),
+            TrainConfig {
+                mix: mix.mix,
+                ..preact.clone()
             }
         );
         assert_eq!(
