@@ -18,6 +18,50 @@ pub trait Drive {
     fn quiet_until(&self, t: f64) -> f64 {
         t
     }
+    /// S_ext on the piece from `t` to [`Drive::next_break`]`(t)` in a form that is cheap to
+    /// evaluate there. The integrator asks once per piece and evaluates it several times
+    /// per step, instead of searching the drive for `t` at every evaluation. The default,
+    /// [`Piece::Other`], falls back to [`Drive::s_ext`].
+    fn piece(&self, _t: f64) -> Piece {
+        Piece::Other
+    }
+}
+
+/// S_ext(t) on one piece of a drive (between two breaks), as [`Drive::piece`] gives it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Piece {
+    /// The same value all along the piece.
+    Constant(f64),
+    /// Inside one pulse: `amplitude · shape.envelope(t − start, width)`.
+    Pulse {
+        /// Its shape.
+        shape: PulseShape,
+        /// Its leading edge, s.
+        start: f64,
+        /// Its peak, photons.
+        amplitude: f64,
+        /// Its width, s.
+        width: f64,
+    },
+    /// No closed form: ask the drive.
+    Other,
+}
+
+impl Piece {
+    /// S_ext at `t` inside the piece (the same value `drive.s_ext(t)` gives).
+    #[inline]
+    pub fn s_ext<D: Drive + ?Sized>(&self, drive: &D, t: f64) -> f64 {
+        match *self {
+            Piece::Constant(v) => v,
+            Piece::Pulse {
+                shape,
+                start,
+                amplitude,
+                width,
+            } => amplitude * shape.envelope(t - start, width),
+            Piece::Other => drive.s_ext(t),
+        }
+    }
 }
 
 /// No injection.
@@ -33,6 +77,9 @@ impl Drive for NoDrive {
     }
     fn quiet_until(&self, _t: f64) -> f64 {
         f64::INFINITY
+    }
+    fn piece(&self, _t: f64) -> Piece {
+        Piece::Constant(0.0)
     }
 }
 
@@ -268,6 +315,20 @@ impl Drive for PulseTrain {
             (_, next) => next,
         }
     }
+
+    fn piece(&self, t: f64) -> Piece {
+        match self.index_at(t) {
+            Some(i) if t < self.pulses[i].start + self.shape.extent(self.widths[i]) => {
+                Piece::Pulse {
+                    shape: self.shape,
+                    start: self.pulses[i].start,
+                    amplitude: self.pulses[i].amplitude,
+                    width: self.widths[i],
+                }
+            }
+            _ => Piece::Constant(0.0),
+        }
+    }
 }
 
 /// An arbitrary sampled waveform, linearly interpolated (used for recorded inputs).
@@ -374,6 +435,41 @@ mod tests {
         assert!(
             PulseTrain::with_widths(PulseShape::Rectangular, 1.0, vec![p(0.0)], vec![]).is_err()
         );
+    }
+
+    #[test]
+    fn a_piece_gives_the_drives_values_up_to_its_break() {
+        for shape in [PulseShape::Rectangular, PulseShape::Gaussian] {
+            let tr = PulseTrain::with_widths(
+                shape,
+                1.0,
+                vec![
+                    Pulse {
+                        start: 0.0,
+                        amplitude: 2.0,
+                    },
+                    Pulse {
+                        start: 5.0,
+                        amplitude: 3.0,
+                    },
+                ],
+                vec![1.0, 0.5],
+            )
+            .unwrap();
+            // Piece starts on both sides of every edge, and inside pulses and gaps.
+            for t in [-2.0, 0.0, 0.3, 1.0, 2.9, 3.0, 4.0, 5.0, 5.2, 5.5, 6.5, 9.0] {
+                let piece = tr.piece(t);
+                let end = tr.next_break(t).min(t + 20.0);
+                for k in 0..64 {
+                    let u = t + (end - t) * f64::from(k) / 64.0;
+                    assert_eq!(piece.s_ext(&tr, u), tr.s_ext(u), "{shape:?} t {t} u {u}");
+                }
+            }
+        }
+        assert_eq!(NoDrive.piece(1.0).s_ext(&NoDrive, 7.0), 0.0);
+        let sampled = SampledDrive::new(0.0, 1.0, vec![1.0, 3.0]).unwrap();
+        assert_eq!(sampled.piece(0.0), Piece::Other);
+        assert_eq!(sampled.piece(0.0).s_ext(&sampled, 0.5), 2.0);
     }
 
     #[test]

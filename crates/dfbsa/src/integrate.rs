@@ -199,15 +199,20 @@ impl Integrator {
             self.linear = Some((*model, Linear::new(model)));
         }
         let mut t = t0;
+        // The drive is looked up once per piece (between two breaks), not at every step.
         let mut brk = drive.next_break(t);
+        let mut piece = drive.piece(t);
+        let mut quiet_to = drive.quiet_until(t);
         while t < t1 {
             while brk <= t {
                 brk = drive.next_break(t);
+                piece = drive.piece(t);
+                quiet_to = drive.quiet_until(t);
             }
             let limit = t1.min(brk);
             if let (Some(q), Some((_, Some(lin)))) = (&quiet, &self.linear)
                 && limit - t > 2.0 * self.h
-                && drive.quiet_until(t) >= limit
+                && quiet_to >= limit
                 && (lin.is_quiet(y, q)
                     || q.settle_at_end
                         .is_some_and(|m| limit >= t1 && lin.is_settling(model, y, q, m)))
@@ -237,10 +242,10 @@ impl Integrator {
             }
             // Inside a segment the drive is smooth; sample it strictly inside so edges
             // belong to the segment being integrated.
-            let s0 = drive.s_ext(t);
+            let s0 = piece.s_ext(drive, t);
             let c0 = model.coeffs(y, s0);
             let (half, low) = exp_half_and_full(y, &c0, h);
-            let sm = drive.s_ext(t + 0.5 * h);
+            let sm = piece.s_ext(drive, t + 0.5 * h);
             let cm = model.coeffs(&half, sm);
             let high = exp_update(y, &cm, h);
             let err = error_norm(&self.tol, y, &high, &low);
@@ -266,9 +271,9 @@ impl Integrator {
                 n.kick(model, &mut y_new, h);
             }
             let s_end = if hits_limit && limit == brk {
-                drive.s_ext(t + h * (1.0 - 1e-9))
+                piece.s_ext(drive, t + h * (1.0 - 1e-9))
             } else {
-                drive.s_ext(t_new)
+                piece.s_ext(drive, t_new)
             };
             let info = StepInfo {
                 t0: t,

@@ -43,7 +43,7 @@ pub mod sim;
 pub use array::{ArrayConfig, ArrayOutput, LaserArray};
 pub use calibrate::{Fifty, Plan};
 pub use detect::{Detector, Spike};
-pub use drive::{Drive, Pulse, PulseShape, PulseTrain};
+pub use drive::{Drive, Piece, Pulse, PulseShape, PulseTrain};
 pub use energy::{EnergyModel, EnergyReport};
 pub use error::{Error, Result};
 pub use integrate::{Integrator, Tolerances};
