@@ -1,0 +1,2 @@
+//! Empty on purpose: this crate exists for its `Cargo.toml`, which `cargo hakari` writes.
+//! See this crate's README.
