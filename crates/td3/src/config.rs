@@ -686,6 +686,13 @@ mod tests {
                 ..n3
             }
         );
+        assert_eq!(
+            read("nstep3-preact-critic400.toml"),
+            TrainConfig {
+                critic_hidden: [400, 300],
+                ..preact.clone()
+            }
+        );
         let mix = read("mix.toml");
         assert_eq!(
             mix,
@@ -705,10 +712,8 @@ mod tests {
         assert_eq!(
             read("hw-aware.toml"),
             TrainConfig {
-                layer2_margin_penalty: 1.0,
+                layer2_margin_penalty: 100.0,
                 layer2_margin_width: 0.02,
-                layer2_rate_penalty: 20.0,
-                layer2_rate_target: 0.7,
                 ..preact
             }
         );
