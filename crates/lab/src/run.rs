@@ -355,15 +355,18 @@ pub fn comparison_table(s: &RunSummary) -> String {
             pct(s.dynamic.success_rate),
             "—".into(),
         ),
+        // The run's array is noiseless, a sharp threshold that agrees with software by
+        // construction: a check of calibration and integrator, not a figure to set beside
+        // the paper's lab measurement (that is `photonav coinfer --noise paper`).
         (
-            "co-inference error, Task 1",
+            "co-inference error, Task 1, noiseless array (consistency check)",
             task("task1"),
-            pct3(p.task1_error_rate),
+            "—".into(),
         ),
         (
-            "co-inference error, Task 2",
+            "co-inference error, Task 2, noiseless array (consistency check)",
             task("task2"),
-            pct3(p.task2_error_rate),
+            "—".into(),
         ),
         (
             "energy per inference (nJ)",
@@ -389,10 +392,14 @@ pub fn write_run_report(dir: &Path, s: &RunSummary, curves: bool, prov: &Provena
         title: "Ours beside the paper".into(),
         body: format!(
             "{}\nSuccess and reward over {} evaluation episodes of the bundled model (random start and goal, \
-             seed {}); the paper's figures are mean ± std over the last 20% of its training epochs.",
+             seed {}); the paper's figures are mean ± std over the last 20% of its training epochs. \
+             The paper's measured co-inference errors ({} in Task 1, {} in Task 2) compare with a noisy \
+             array: `photonav coinfer --task task1 --noise paper`.",
             comparison_table(s),
             s.episodes,
-            s.seed
+            s.seed,
+            pct3(s.paper.task1_error_rate),
+            pct3(s.paper.task2_error_rate)
         ),
         figures: vec![],
     }];

@@ -16,6 +16,16 @@ fn run_writes_everything_it_promises() {
         stdout.contains("| navigation success (arena) |"),
         "{stdout}"
     );
+    // The run's array is noiseless: its error is labelled a consistency check and the
+    // paper's lab measurement is not set beside it.
+    for task in ["Task 1", "Task 2"] {
+        let row = stdout
+            .lines()
+            .find(|l| l.starts_with(&format!("| co-inference error, {task}")))
+            .unwrap_or_else(|| panic!("no {task} row in {stdout}"));
+        assert!(row.contains("noiseless array (consistency check)"), "{row}");
+        assert!(row.ends_with("| — |"), "{row}");
+    }
     for f in [
         "report.md",
         "report.html",
