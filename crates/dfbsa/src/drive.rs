@@ -14,7 +14,9 @@ pub trait Drive {
     fn next_break(&self, t: f64) -> f64;
     /// The end of the stretch from `t` on where S_ext is identically zero (`t` itself
     /// when it is not zero at `t`, or not known to stay zero). Quiet stretches may be
-    /// crossed analytically ([`crate::quiet`]).
+    /// crossed analytically ([`crate::quiet`]). The integrator asks once per piece, at its
+    /// start, so the answer must hold for the whole piece (as "`t` itself" inside a pulse
+    /// and "the next pulse" in a gap do).
     fn quiet_until(&self, t: f64) -> f64 {
         t
     }
