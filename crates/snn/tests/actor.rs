@@ -27,15 +27,7 @@ fn tiny_config(steps: usize) -> ActorConfig {
 /// action = [tanh 0, tanh 0.625].
 #[test]
 fn actor_matches_hand_computation() {
-    let mut w1 = vec![0.0; 2 * OBS_DIM];
-    w1[0] = 1.2;
-    w1[OBS_DIM] = 0.6;
-    let fc1 = Dense::from_weights(w1, 2, OBS_DIM, None);
-    let fc2 = Dense::from_weights(vec![1.5, 0.0, 0.8, 2.0], 2, 2, None);
-    let fc3 = Dense::from_weights(vec![0.5, -1.0, 0.25, 0.75], 2, 2, None);
-    let mut actor = SpikingActor::from_layers(tiny_config(2), fc1, fc2, fc3);
-    let mut obs = [0.0; OBS_DIM];
-    obs[0] = 1.0;
+    let (mut actor, obs) = hand_actor();
     let taps = actor.act_with_taps(&obs);
     assert!(taps.action[0].abs() < 1e-7, "{:?}", taps.action);
     assert!(
@@ -52,7 +44,7 @@ fn actor_matches_hand_computation() {
     assert_eq!(actor.firing_rates(), (0.5, 0.75));
 }
 
-/// The hand-computed Actor above (T = 2, batch 1, h1 = h2 = 2, obs = e₀).
+/// The hand-computed Actor of the comment above (T = 2, batch 1, h1 = h2 = 2, obs = e₀).
 fn hand_actor() -> (SpikingActor, [f32; OBS_DIM]) {
     let mut w1 = vec![0.0; 2 * OBS_DIM];
     w1[0] = 1.2;

@@ -175,6 +175,7 @@ pub fn study(a: &CoinferOptions) -> Result<CoinferStudy> {
         rec.v_th,
         &coinfer::compare::MARGIN_EDGES,
     )?;
+    let (layer2_firing, layer2_always_on_channels) = (rec.firing_rate(), rec.always_on_channels());
     let cpu_us = coinfer::energy::cpu_inference_us(&actor, &rec.observations, 2000);
     let energy = coinfer::energy::EnergySummary::new(EnergyModel::default().report()?, cpu_us);
 
@@ -223,8 +224,8 @@ pub fn study(a: &CoinferOptions) -> Result<CoinferStudy> {
         "score": off.score,
         "margin": a.margin,
         "near_threshold": off.near_threshold,
-        "layer2_firing": rec.firing_rate(),
-        "layer2_always_on_channels": rec.always_on_channels(),
+        "layer2_firing": layer2_firing,
+        "layer2_always_on_channels": layer2_always_on_channels,
         "mismatches": mismatches.iter().map(|m| json!({
             "sample": m.sample, "channel": m.channel, "sign": m.sign,
             "u": rec.inputs[m.sample][m.channel],
@@ -264,8 +265,8 @@ pub fn study(a: &CoinferOptions) -> Result<CoinferStudy> {
         score: off.score,
         error_by_margin: by_margin,
         near_threshold: off.near_threshold,
-        layer2_firing: rec.firing_rate(),
-        layer2_always_on_channels: rec.always_on_channels(),
+        layer2_firing,
+        layer2_always_on_channels,
         margin: a.margin,
         resimulation_agrees: resim,
         energy,
