@@ -5,19 +5,26 @@
 //! device's measured excitation threshold — without run-time noise, by bisection; with it,
 //! at the device's 50 %-firing point under that same noise ([`crate::calibrate`]). A spike
 //! belongs to the sample whose slot `[j·period, (j+1)·period)` holds its peak. Channels
-//! are simulated in parallel (rayon); results do not depend on the thread count.
+//! are simulated in parallel (rayon), and without traces eight at a time on SIMD lanes
+//! ([`crate::lanes`]; so are the calibration's trials); results do not depend on the
+//! thread count or the grouping. [`LaserArray::run_channel`] runs one channel on the
+//! one-laser integrator, which the lanes agree with to rounding.
 
 use crate::calibrate::{Fifty, Plan, fifty_percent_point};
+use crate::detect::Spike;
 use crate::detect::{Detector, OnlineDetector};
 use crate::drive::{Drive, Pulse, PulseShape, PulseTrain, check_slot};
 use crate::error::{Error, Result};
+use crate::integrate::StepInfo;
 use crate::integrate::Tolerances;
+use crate::lanes::{Job, LANES, simulate_lanes};
 use crate::model::Yamada;
 use crate::neuron::{MAX_PROBE_AMPLITUDE, Neuron, PROBE_WATCH};
 use crate::noise::{Langevin, NoiseConfig, Stream, normal, rng};
 use crate::params::{Bias, DeviceParams};
 use crate::quiet::QuietSkip;
-use crate::sim::{Record, RunOptions, Trace, simulate_piecewise};
+use crate::sim::{Record, RunOptions, RunResult, Trace, simulate_piecewise};
+use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
 /// Settings of a [`LaserArray`].
@@ -173,10 +180,13 @@ impl LaserArray {
                     threshold_photons,
                     MAX_PROBE_AMPLITUDE,
                     &config.calibration,
-                    |a, trial| {
-                        let seed = trial_seed(ns.seed, trial);
-                        let out = run_amplitudes(&config, c, &ch, &[a], seed, t_end, Record::None)?;
-                        Ok(out.spikes[0] > 0)
+                    |batch| {
+                        let runs: Vec<_> = batch
+                            .iter()
+                            .map(|&(a, trial)| (c, &ch, vec![a], trial_seed(ns.seed, trial)))
+                            .collect();
+                        let outs = run_amplitudes_on_lanes(&config, &runs, t_end)?;
+                        Ok(outs.iter().map(|o| o.spikes[0] > 0).collect())
                     },
                 )
                 .map_err(|e| match e {
@@ -263,13 +273,17 @@ impl LaserArray {
                 ),
             });
         }
-        let outs: Vec<ChannelOutput> = (0..n)
-            .into_par_iter()
-            .map(|c| {
-                let u: Vec<f64> = inputs.iter().map(|row| row[c]).collect();
-                self.run_channel(c, &u, record)
-            })
-            .collect::<Result<_>>()?;
+        let outs: Vec<ChannelOutput> = if record == Record::None {
+            self.run_on_lanes(inputs)?
+        } else {
+            (0..n)
+                .into_par_iter()
+                .map(|c| {
+                    let u: Vec<f64> = inputs.iter().map(|row| row[c]).collect();
+                    self.run_channel(c, &u, record)
+                })
+                .collect::<Result<_>>()?
+        };
         let mut spikes = vec![vec![0u32; n]; inputs.len()];
         for (c, o) in outs.iter().enumerate() {
             for (j, &s) in o.spikes.iter().enumerate() {
@@ -288,6 +302,51 @@ impl LaserArray {
     }
 }
 
+impl LaserArray {
+    /// Every channel without traces on [`crate::lanes`]: groups of [`CHANNELS_PER_TASK`]
+    /// channels in parallel, each group [`LANES`] at a time.
+    fn run_on_lanes(&self, inputs: &[Vec<f64>]) -> Result<Vec<ChannelOutput>> {
+        let cfg = &self.config;
+        let t_end = inputs.len() as f64 * cfg.period;
+        let channels: Vec<usize> = (0..cfg.channels).collect();
+        let groups = channels
+            .par_chunks(CHANNELS_PER_TASK)
+            .map(|group| {
+                let runs = group
+                    .iter()
+                    .map(|&c| {
+                        let ch = &self.channels[c];
+                        let amps = inputs
+                            .iter()
+                            .enumerate()
+                            .map(|(j, row)| {
+                                let v = row[c];
+                                if v.is_finite() && v >= 0.0 {
+                                    Ok(ch.k * v)
+                                } else {
+                                    Err(Error::range(
+                                        "array input",
+                                        &format!("u[{j}][{c}]"),
+                                        v,
+                                        "must be >= 0",
+                                    ))
+                                }
+                            })
+                            .collect::<Result<Vec<f64>>>()?;
+                        Ok((c, ch, amps, cfg.noise.seed))
+                    })
+                    .collect::<Result<Vec<_>>>()?;
+                run_amplitudes_on_lanes(cfg, &runs, t_end)
+            })
+            .collect::<Result<Vec<_>>>()?;
+        Ok(groups.into_iter().flatten().collect())
+    }
+}
+
+/// Channels per parallel task of [`LaserArray::run`]: four lane groups, so a lane whose
+/// channel ends early takes another and the tail where lanes idle stays short.
+const CHANNELS_PER_TASK: usize = 4 * LANES;
+
 /// Seed of calibration trial `trial`: apart from every run seed (SplitMix64 of both).
 fn trial_seed(seed: u64, trial: u64) -> u64 {
     let mut z =
@@ -297,18 +356,61 @@ fn trial_seed(seed: u64, trial: u64) -> u64 {
     z ^ (z >> 31)
 }
 
+/// Channel `c`'s drive, bias segments and run-time noise for one run: everything
+/// [`run_amplitudes`] and [`run_amplitudes_on_lanes`] integrate, apart from the integrator.
+struct ChannelRun {
+    train: PulseTrain,
+    segments: Vec<(f64, Yamada)>,
+    t0: f64,
+    slots: usize,
+    langevin: Option<Langevin>,
+    scope: Option<Scope>,
+}
+
+/// Detector noise: the output is sampled like a scope, noise added, then detected.
+struct Scope {
+    det: OnlineDetector,
+    rng: ChaCha8Rng,
+    /// Index of the next scope sample.
+    k: u64,
+    found: Vec<Spike>,
+}
+
+impl Scope {
+    /// Takes the scope samples that fall inside the accepted step `st`.
+    fn observe(&mut self, st: &StepInfo, ns: &NoiseConfig, t0: f64, train: &PulseTrain) {
+        loop {
+            let ts = t0 + self.k as f64 * ns.detector_dt;
+            if ts > st.t {
+                break;
+            }
+            if st.skipped {
+                // Near rest the output is far below the decision threshold: no
+                // detector draws inside a skipped stretch (see `crate::quiet`).
+                self.k += 1;
+                continue;
+            }
+            let y = st.at(ts);
+            let noisy = y.s + ns.detector_sigma * normal(&mut self.rng);
+            if let Some(s) = self.det.push(ts, noisy, train.s_ext(ts)) {
+                self.found.push(s);
+            }
+            self.k += 1;
+        }
+    }
+}
+
 /// Channel `c` (device `ch`) driven with peak photons `amps`, one per slot, from rest until
 /// `t_end`, with the run-time noise of `cfg` drawn from `seed`: amplitude noise, edge
 /// jitter, per-slot bias noise, spontaneous emission and a noisy detector, as switched on.
-fn run_amplitudes(
+fn channel_run(
     cfg: &ArrayConfig,
     c: usize,
     ch: &Channel,
     amps: &[f64],
     seed: u64,
     t_end: f64,
-    record: Record,
-) -> Result<ChannelOutput> {
+) -> Result<ChannelRun> {
     let ns = &cfg.noise;
     let period = cfg.period;
     let mut amps = amps.to_vec();
@@ -363,7 +465,27 @@ fn run_amplitudes(
     } else {
         vec![(t0, *model)]
     };
-    // Only the spikes leave this function: the last stretch may settle analytically.
+    let langevin = (ns.langevin > 0.0)
+        .then(|| Langevin::new(ns.langevin, rng(seed, c as u64, Stream::Langevin)));
+    let scope = (ns.detector_sigma > 0.0).then(|| Scope {
+        det: OnlineDetector::new(cfg.detector),
+        rng: rng(seed, c as u64, Stream::Detector),
+        k: 1,
+        found: Vec::new(),
+    });
+    Ok(ChannelRun {
+        train,
+        segments,
+        t0,
+        slots: amps.len(),
+        langevin,
+        scope,
+    })
+}
+
+/// The run options of a channel: only the spikes leave it, so the last stretch may settle
+/// analytically.
+fn channel_options(cfg: &ArrayConfig, record: Record) -> RunOptions {
     let tol = Tolerances {
         quiet: cfg.tol.quiet.map(|q| QuietSkip {
             settle_at_end: Some(0.5),
@@ -371,23 +493,55 @@ fn run_amplitudes(
         }),
         ..cfg.tol
     };
-    let opts = RunOptions {
+    RunOptions {
         tol,
         detector: cfg.detector,
         record,
-    };
-    let mut langevin = (ns.langevin > 0.0)
-        .then(|| Langevin::new(ns.langevin, rng(seed, c as u64, Stream::Langevin)));
+    }
+}
 
-    // Detector noise: the output is sampled like a scope, noise added, then detected.
-    let mut scope = (ns.detector_sigma > 0.0).then(|| {
-        (
-            OnlineDetector::new(cfg.detector),
-            rng(seed, c as u64, Stream::Detector),
-            1u64,
-            Vec::new(),
-        )
-    });
+/// Spikes per slot (a spike belongs to the slot holding its peak), from the scope when
+/// there is one.
+fn channel_output(scope: Option<Scope>, r: RunResult, slots: usize, period: f64) -> ChannelOutput {
+    let spikes_found = match scope {
+        Some(mut s) => {
+            s.found.extend(s.det.finish());
+            s.found
+        }
+        None => r.spikes,
+    };
+    let mut spikes = vec![0u32; slots];
+    for s in spikes_found {
+        let j = ((s.time / period).floor().max(0.0) as usize).min(slots.saturating_sub(1));
+        if !spikes.is_empty() {
+            spikes[j] += 1;
+        }
+    }
+    ChannelOutput {
+        spikes,
+        trace: r.trace,
+    }
+}
+
+/// One channel's run (see [`channel_run`]) on the one-laser integrator, recording as asked.
+fn run_amplitudes(
+    cfg: &ArrayConfig,
+    c: usize,
+    ch: &Channel,
+    amps: &[f64],
+    seed: u64,
+    t_end: f64,
+    record: Record,
+) -> Result<ChannelOutput> {
+    let ChannelRun {
+        train,
+        segments,
+        t0,
+        slots,
+        mut langevin,
+        mut scope,
+    } = channel_run(cfg, c, ch, amps, seed, t_end)?;
+    let opts = channel_options(cfg, record);
     let r = simulate_piecewise(
         &segments,
         segments[0].1.rest_state(),
@@ -396,46 +550,51 @@ fn run_amplitudes(
         &opts,
         langevin.as_mut(),
         |st| {
-            if let Some((det, r, k, found)) = scope.as_mut() {
-                loop {
-                    let ts = t0 + *k as f64 * ns.detector_dt;
-                    if ts > st.t {
-                        break;
-                    }
-                    if st.skipped {
-                        // Near rest the output is far below the decision threshold: no
-                        // detector draws inside a skipped stretch (see `crate::quiet`).
-                        *k += 1;
-                        continue;
-                    }
-                    let y = st.at(ts);
-                    let noisy = y.s + ns.detector_sigma * normal(r);
-                    if let Some(s) = det.push(ts, noisy, train.s_ext(ts)) {
-                        found.push(s);
-                    }
-                    *k += 1;
-                }
+            if let Some(s) = scope.as_mut() {
+                s.observe(st, &cfg.noise, t0, &train);
             }
         },
     )?;
-    let spikes_found = match scope {
-        Some((mut det, _, _, mut found)) => {
-            found.extend(det.finish());
-            found
+    Ok(channel_output(scope, r, slots, cfg.period))
+}
+
+/// [`run_amplitudes`] without traces for several runs at once, on [`crate::lanes`]:
+/// `runs[i] = (channel, device, amplitudes, noise seed)`, one output each, in order.
+fn run_amplitudes_on_lanes(
+    cfg: &ArrayConfig,
+    runs: &[(usize, &Channel, Vec<f64>, u64)],
+    t_end: f64,
+) -> Result<Vec<ChannelOutput>> {
+    let mut setups = runs
+        .iter()
+        .map(|(c, ch, amps, seed)| channel_run(cfg, *c, ch, amps, *seed, t_end))
+        .collect::<Result<Vec<_>>>()?;
+    let mut scopes: Vec<Option<Scope>> = setups.iter_mut().map(|s| s.scope.take()).collect();
+    let mut langevins: Vec<Option<Langevin>> =
+        setups.iter_mut().map(|s| s.langevin.take()).collect();
+    let jobs = setups
+        .iter()
+        .zip(langevins.iter_mut())
+        .map(|(s, noise)| Job {
+            segments: &s.segments,
+            y0: s.segments[0].1.rest_state(),
+            t1: t_end,
+            drive: &s.train,
+            noise: noise.as_mut(),
+        })
+        .collect();
+    let opts = channel_options(cfg, Record::None);
+    let results = simulate_lanes(jobs, &opts, |i, st| {
+        if let Some(s) = scopes[i].as_mut() {
+            s.observe(st, &cfg.noise, setups[i].t0, &setups[i].train);
         }
-        None => r.spikes,
-    };
-    let mut spikes = vec![0u32; amps.len()];
-    for s in spikes_found {
-        let j = ((s.time / period).floor().max(0.0) as usize).min(amps.len().saturating_sub(1));
-        if !spikes.is_empty() {
-            spikes[j] += 1;
-        }
-    }
-    Ok(ChannelOutput {
-        spikes,
-        trace: r.trace,
-    })
+    })?;
+    Ok(results
+        .into_iter()
+        .zip(scopes)
+        .zip(&setups)
+        .map(|((r, scope), s)| channel_output(scope, r, s.slots, cfg.period))
+        .collect())
 }
 
 /// The standard speed workload's inputs: `samples × channels` values in [0, 2·V_th) from a

@@ -64,16 +64,18 @@ const PER_POINT: usize = 4;
 /// Rounds of the locate phase before giving up.
 const MAX_ROUNDS: usize = 60;
 
-/// Finds the amplitude at which `fires(amplitude, trial)` is true half the time, starting
-/// from `guess` (> 0, e.g. the noiseless threshold) and never probing above
-/// `max_amplitude`. Errors when the device fires in most trials without input, when even
-/// `max_amplitude` fires in fewer than half, or when the firing probability does not rise
-/// with the amplitude.
+/// Finds the amplitude at which a trial fires half the time, starting from `guess` (> 0,
+/// e.g. the noiseless threshold) and never probing above `max_amplitude`. `fires` runs a
+/// batch of trials, `(amplitude, trial number)` each, and says for each whether it fired;
+/// trials are numbered 0, 1, 2, … in the order they are asked for, and a batch holds every
+/// trial of one phase or round (16 to 64), so they can run side by side. Errors when the
+/// device fires in most trials without input, when even `max_amplitude` fires in fewer
+/// than half, or when the firing probability does not rise with the amplitude.
 pub fn fifty_percent_point(
     guess: f64,
     max_amplitude: f64,
     plan: &Plan,
-    mut fires: impl FnMut(f64, u64) -> Result<bool>,
+    mut fires: impl FnMut(&[(f64, u64)]) -> Result<Vec<bool>>,
 ) -> Result<Fifty> {
     if !(guess.is_finite() && guess > 0.0 && max_amplitude > guess) {
         return Err(Error::range(
@@ -85,17 +87,25 @@ pub fn fifty_percent_point(
     }
     let mut data: Vec<(f64, bool)> = Vec::new();
     let mut trial = 0u64;
-    let mut run = |a: f64, data: &mut Vec<(f64, bool)>| -> Result<bool> {
-        let f = fires(a, trial)?;
-        trial += 1;
-        data.push((a, f));
-        Ok(f)
+    let mut run = |amps: &[f64], data: &mut Vec<(f64, bool)>| -> Result<Vec<bool>> {
+        let batch: Vec<(f64, u64)> = amps.iter().zip(trial..).map(|(&a, t)| (a, t)).collect();
+        trial += amps.len() as u64;
+        let fired = fires(&batch)?;
+        if fired.len() != amps.len() {
+            return Err(Error::Integration(format!(
+                "calibration: {} outcomes for {} trials",
+                fired.len(),
+                amps.len()
+            )));
+        }
+        data.extend(amps.iter().copied().zip(fired.iter().copied()));
+        Ok(fired)
     };
 
-    let mut zero_fired = 0;
-    for _ in 0..plan.zero_trials {
-        zero_fired += usize::from(run(0.0, &mut data)?);
-    }
+    let zero_fired = run(&vec![0.0; plan.zero_trials], &mut data)?
+        .iter()
+        .filter(|&&f| f)
+        .count();
     if 2 * zero_fired > plan.zero_trials {
         return Err(Error::NotFound(format!(
             "no 50% firing point: the device fires without input in {zero_fired} of {} trials",
@@ -119,14 +129,12 @@ pub fn fifty_percent_point(
         let points: Vec<f64> = (0..GRID)
             .map(|i| lo + (c + d - lo) * i as f64 / (GRID - 1) as f64)
             .collect();
-        let mut frac = Vec::with_capacity(GRID);
-        for &a in &points {
-            let mut k = 0;
-            for _ in 0..PER_POINT {
-                k += usize::from(run(a, &mut data)?);
-            }
-            frac.push(k as f64 / PER_POINT as f64);
-        }
+        let amps: Vec<f64> = points.iter().flat_map(|&a| [a; PER_POINT]).collect();
+        let fired = run(&amps, &mut data)?;
+        let frac: Vec<f64> = fired
+            .chunks(PER_POINT)
+            .map(|c| c.iter().filter(|&&f| f).count() as f64 / PER_POINT as f64)
+            .collect();
         if frac[0] > 0.5 && lo > 0.0 {
             // Below the grid: move down and widen.
             c -= 1.5 * d;
@@ -181,11 +189,14 @@ pub fn fifty_percent_point(
         }
         s0 = s0.clamp(plan.resolution * mu0, 0.5 * mu0);
         let n = plan.trials / ROUNDS + usize::from(round < plan.trials % ROUNDS);
-        for i in 0..n {
-            // z runs over [−2, 2] in a fixed, interleaved order.
-            let z = -2.0 + 4.0 * ((i * 37) % n.max(1)) as f64 / n.max(2) as f64;
-            run((mu0 + z * s0).max(0.0), &mut data)?;
-        }
+        let amps: Vec<f64> = (0..n)
+            .map(|i| {
+                // z runs over [−2, 2] in a fixed, interleaved order.
+                let z = -2.0 + 4.0 * ((i * 37) % n.max(1)) as f64 / n.max(2) as f64;
+                (mu0 + z * s0).max(0.0)
+            })
+            .collect();
+        run(&amps, &mut data)?;
     }
     // A device that fires at random, whatever the input, has no threshold to calibrate.
     let flat = || {
@@ -336,12 +347,21 @@ mod tests {
     use crate::noise::{Stream, rng};
     use rand::Rng;
 
+    /// A batch evaluator from a per-trial one.
+    fn each(mut f: impl FnMut(f64, u64) -> bool) -> impl FnMut(&[(f64, u64)]) -> Result<Vec<bool>> {
+        move |batch| Ok(batch.iter().map(|&(a, t)| f(a, t)).collect())
+    }
+
     /// A synthetic device with a known logistic firing curve.
-    fn logistic_device(mu: f64, s: f64, seed: u64) -> impl FnMut(f64, u64) -> Result<bool> {
-        move |a, trial| {
+    fn logistic_device(
+        mu: f64,
+        s: f64,
+        seed: u64,
+    ) -> impl FnMut(&[(f64, u64)]) -> Result<Vec<bool>> {
+        each(move |a, trial| {
             let mut r = rng(seed, trial, Stream::Injection);
-            Ok(r.random::<f64>() < sigmoid((a - mu) / s))
-        }
+            r.random::<f64>() < sigmoid((a - mu) / s)
+        })
     }
 
     #[test]
@@ -368,7 +388,7 @@ mod tests {
     #[test]
     fn a_sharp_threshold_is_found_to_the_resolution() {
         let plan = Plan::default();
-        let f = fifty_percent_point(900.0, 1e7, &plan, |a, _| Ok(a >= 1234.5)).unwrap();
+        let f = fifty_percent_point(900.0, 1e7, &plan, each(|a, _| a >= 1234.5)).unwrap();
         assert_eq!(f.width, 0.0);
         assert!((f.amplitude - 1234.5).abs() <= f.std_error, "{f:?}");
         assert!(f.std_error <= 1e-4 * 1234.5, "{f:?}");
@@ -377,9 +397,9 @@ mod tests {
     #[test]
     fn no_fifty_percent_point_is_an_error() {
         let plan = Plan::default();
-        let e = fifty_percent_point(1000.0, 1e7, &plan, |_, _| Ok(true)).unwrap_err();
+        let e = fifty_percent_point(1000.0, 1e7, &plan, each(|_, _| true)).unwrap_err();
         assert!(e.to_string().contains("without input"), "{e}");
-        let e = fifty_percent_point(1000.0, 1e5, &plan, |_, _| Ok(false)).unwrap_err();
+        let e = fifty_percent_point(1000.0, 1e5, &plan, each(|_, _| false)).unwrap_err();
         assert!(e.to_string().contains("fewer than half"), "{e}");
     }
 }

@@ -81,6 +81,25 @@ pub struct StepInfo {
 }
 
 impl StepInfo {
+    /// A step from its parts (for [`crate::lanes`]).
+    pub(crate) fn new(
+        (t0, t): (f64, f64),
+        (y0, y): (State, State),
+        s_ext: f64,
+        skipped: bool,
+        coeffs: Coeffs,
+    ) -> StepInfo {
+        StepInfo {
+            t0,
+            t,
+            y0,
+            y,
+            s_ext,
+            skipped,
+            coeffs,
+        }
+    }
+
     /// The state at `t` in [t0, t], from the step's frozen midpoint coefficients (exact
     /// at both ends up to the step's error).
     pub fn at(&self, t: f64) -> State {

@@ -11,7 +11,7 @@
 //! Units are SI throughout (seconds, m⁻³, photons); device files use Table 1's units.
 //! Table 1's gain coefficient 1.8794 × 10¹¹ m³/s is a typo for 1.8794 × 10⁻¹¹ m³/s (see
 //! [`params`]). The integrator is an adaptive exponential scheme checked against fine RK4
-//! (see [`integrate`]).
+//! (see [`integrate`]); arrays run it on eight lasers at once ([`lanes`]).
 //!
 //! ```
 //! use dfbsa::{Bias, DeviceParams, Neuron, PulseShape, Regime};
@@ -32,7 +32,9 @@ pub mod detect;
 pub mod drive;
 pub mod energy;
 pub mod error;
+mod expm1;
 pub mod integrate;
+pub mod lanes;
 pub mod model;
 pub mod neuron;
 pub mod noise;

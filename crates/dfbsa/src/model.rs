@@ -43,6 +43,21 @@ pub(crate) struct Coeffs {
     pub b: [f64; 3],
 }
 
+/// The constants of [`Yamada::coeffs`] (named as in [`Yamada`]).
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct CoeffConsts {
+    pub inv_tau_s: f64,
+    pub inv_tau_ph: f64,
+    pub c1: f64,
+    pub c2: f64,
+    pub c1v: f64,
+    pub c2v: f64,
+    pub ng1: f64,
+    pub ng2: f64,
+    pub pump: f64,
+    pub sp: f64,
+}
+
 /// One laser at one bias: Table 1 folded into the handful of constants the equations use.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Yamada {
@@ -140,6 +155,23 @@ impl Yamada {
                 self.c2v * self.ng2 * y.s,
                 s_ext * self.inv_tau_ph + self.sp * y.n1,
             ],
+        }
+    }
+
+    /// The constants [`Yamada::coeffs`] reads, for [`crate::lanes`], which evaluates the same
+    /// expressions on several lasers at once.
+    pub(crate) fn coeff_consts(&self) -> CoeffConsts {
+        CoeffConsts {
+            inv_tau_s: self.inv_tau_s,
+            inv_tau_ph: self.inv_tau_ph,
+            c1: self.c1,
+            c2: self.c2,
+            c1v: self.c1v,
+            c2v: self.c2v,
+            ng1: self.ng1,
+            ng2: self.ng2,
+            pump: self.pump,
+            sp: self.sp,
         }
     }
 

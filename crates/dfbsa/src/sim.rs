@@ -99,6 +99,15 @@ fn limit_error(what: &str, e: limits::LimitError) -> Error {
     }
 }
 
+/// Bounds the simulated span: it comes from the command line and from files, and a 1 s
+/// window at picosecond steps would run for hours and record gigabytes.
+pub(crate) fn check_span(t0: f64, t1: f64) -> Result<()> {
+    limits::SIM_TIME_PS
+        .check_f64((t1 - t0) * 1e12)
+        .map_err(|e| limit_error("the simulated span", e))?;
+    Ok(())
+}
+
 /// Simulates `model` from `y0` at `t0` to `t1` under `drive`, detecting spikes.
 /// `on_step` sees every accepted step (for extra bookkeeping such as per-pulse peaks).
 // Model, state, span, drive, noise and observer are all distinct inputs of one run.
@@ -130,12 +139,7 @@ pub fn simulate_piecewise<D: Drive + ?Sized>(
     mut on_step: impl FnMut(&StepInfo),
 ) -> Result<RunResult> {
     let t0 = segments.first().map_or(t1, |s| s.0);
-    // Bounded: the span and the sampling interval come from the command line and from
-    // files; a 1 s window at picosecond steps would run for hours and record gigabytes.
-    let span_ps = (t1 - t0) * 1e12;
-    limits::SIM_TIME_PS
-        .check_f64(span_ps)
-        .map_err(|e| limit_error("the simulated span", e))?;
+    check_span(t0, t1)?;
     if let Record::Every(dt) = opts.record {
         // A zero, negative or NaN interval would never advance the sample clock.
         if !(dt.is_finite() && dt > 0.0) {

@@ -1,0 +1,561 @@
+//! Many lasers integrated at once, one per SIMD lane.
+//!
+//! Every laser of an array obeys the same equations, so [`simulate_lanes`] runs up to
+//! [`LANES`] of them side by side: each lane keeps its own time, step size, drive piece,
+//! segment and noise stream and takes exactly the steps [`crate::integrate::Integrator`]
+//! would take for it alone (same step-size control, quiet skips, rejections and noise
+//! draws), but the arithmetic of an attempted step (the coefficients, the six `e^z − 1`, the
+//! error norm) is done for all lanes in one loop that the compiler vectorises (AVX-512 or
+//! AVX2, picked at run time). A lane whose run ends takes the next one from the queue.
+//!
+//! The one difference to the one-laser integrator is `e^z − 1`: here it is
+//! `expm1::exp_m1` (a series that vectorises, within a few ulp of the C library's),
+//! so results agree with [`crate::sim::simulate_piecewise`] to rounding, not to the bit
+//! (tested in `tests/lanes.rs`). They do not depend on how runs are grouped into lanes or
+//! threads: a lane's arithmetic never looks at another lane.
+
+use crate::detect::{OnlineDetector, Spike};
+use crate::drive::{Drive, Piece};
+use crate::error::{Error, Result};
+use crate::expm1::exp_m1;
+use crate::integrate::{Stats, StepInfo, Tolerances};
+use crate::model::{CoeffConsts, Coeffs, State, Yamada};
+use crate::noise::Langevin;
+use crate::quiet::Linear;
+use crate::sim::{Record, RunOptions, RunResult, check_span};
+
+/// Lanes per group: eight f64 lanes fill one AVX-512 register (two AVX2 ones).
+pub const LANES: usize = 8;
+
+/// One run for [`simulate_lanes`]: the arguments of [`crate::sim::simulate_piecewise`].
+pub struct Job<'a, D: Drive + ?Sized> {
+    /// `(start, model)` per segment, starts increasing.
+    pub segments: &'a [(f64, Yamada)],
+    /// State at the first segment's start.
+    pub y0: State,
+    /// End of the run, s.
+    pub t1: f64,
+    /// The drive.
+    pub drive: &'a D,
+    /// Spontaneous-emission noise, if any.
+    pub noise: Option<&'a mut Langevin>,
+}
+
+/// Runs every job as [`crate::sim::simulate_piecewise`] would (spikes, end state and
+/// statistics; no traces: `opts.record` must be [`Record::None`]), [`LANES`] at a time.
+/// `on_step(job, step)` sees every accepted step of every job, each job's in time order.
+pub fn simulate_lanes<D: Drive + ?Sized>(
+    jobs: Vec<Job<'_, D>>,
+    opts: &RunOptions,
+    mut on_step: impl FnMut(usize, &StepInfo),
+) -> Result<Vec<RunResult>> {
+    if opts.record != Record::None {
+        return Err(Error::Invalid {
+            source_name: "simulation".into(),
+            message: "runs on lanes record no trace; use sim::simulate_piecewise".into(),
+        });
+    }
+    for job in &jobs {
+        let t0 = job.segments.first().map_or(job.t1, |s| s.0);
+        check_span(t0, job.t1)?;
+    }
+    let kernel = pick_kernel();
+    let n = jobs.len();
+    let mut results: Vec<Option<RunResult>> = (0..n).map(|_| None).collect();
+    // A run without segments integrates nothing (as in simulate_piecewise).
+    let mut pending = Vec::with_capacity(n);
+    for (i, job) in jobs.into_iter().enumerate() {
+        if job.segments.is_empty() {
+            results[i] = Some(RunResult {
+                end: job.y0,
+                ..RunResult::default()
+            });
+        } else {
+            pending.push((i, job));
+        }
+    }
+    let mut queue = pending.into_iter();
+    let mut lanes: [Option<Lane<'_, D>>; LANES] = Default::default();
+    let mut batch = Batch::default();
+    for (l, slot) in lanes.iter_mut().enumerate() {
+        advance(
+            slot,
+            l,
+            &mut queue,
+            &mut results,
+            &mut batch,
+            opts,
+            &mut on_step,
+        )?;
+    }
+    while lanes.iter().any(Option::is_some) {
+        for (l, slot) in lanes.iter().enumerate() {
+            if slot.is_none() {
+                batch.idle(l);
+            }
+        }
+        kernel(&mut batch, &opts.tol);
+        for (l, slot) in lanes.iter_mut().enumerate() {
+            if let Some(lane) = slot.as_mut() {
+                lane.complete(&batch, l, &mut on_step)?;
+                advance(
+                    slot,
+                    l,
+                    &mut queue,
+                    &mut results,
+                    &mut batch,
+                    opts,
+                    &mut on_step,
+                )?;
+            }
+        }
+    }
+    Ok(results
+        .into_iter()
+        .map(|r| r.expect("every job ran"))
+        .collect())
+}
+
+/// Brings lane `l` to its next attempted step and loads it into the batch; a lane whose
+/// run is over hands in its result and takes the next job, or stays empty.
+fn advance<'a, D: Drive + ?Sized>(
+    slot: &mut Option<Lane<'a, D>>,
+    l: usize,
+    queue: &mut impl Iterator<Item = (usize, Job<'a, D>)>,
+    results: &mut [Option<RunResult>],
+    batch: &mut Batch,
+    opts: &RunOptions,
+    on_step: &mut impl FnMut(usize, &StepInfo),
+) -> Result<()> {
+    loop {
+        if slot.is_none() {
+            match queue.next() {
+                Some((i, job)) => *slot = Some(Lane::start(i, job, opts)),
+                None => return Ok(()),
+            }
+        }
+        let lane = slot.as_mut().expect("filled above");
+        if lane.prepare(&opts.tol, on_step)? {
+            lane.load(batch, l);
+            return Ok(());
+        }
+        let done = slot.take().expect("filled above");
+        let index = done.index;
+        results[index] = Some(done.finish());
+    }
+}
+
+/// One lane's run: the state [`crate::integrate::Integrator::run`] keeps for one laser,
+/// plus where it is in its segments.
+struct Lane<'a, D: Drive + ?Sized> {
+    index: usize,
+    job: Job<'a, D>,
+    /// Index of the current segment (`segments.len()` once past the last).
+    seg: usize,
+    seg_end: f64,
+    model: Yamada,
+    consts: CoeffConsts,
+    linear: Option<(Yamada, Option<Linear>)>,
+    h_max: f64,
+    y: State,
+    t: f64,
+    /// Step size carried between steps and segments.
+    h: f64,
+    brk: f64,
+    piece: Piece,
+    quiet_to: f64,
+    stats: Stats,
+    detector: OnlineDetector,
+    spikes: Vec<Spike>,
+    /// The step being attempted: its size, whether it ends at `limit`, and `limit`.
+    step: (f64, bool, f64),
+}
+
+impl<'a, D: Drive + ?Sized> Lane<'a, D> {
+    fn start(index: usize, job: Job<'a, D>, opts: &RunOptions) -> Lane<'a, D> {
+        // Jobs without segments never reach a lane (see simulate_lanes).
+        let model = job.segments[0].1;
+        let mut lane = Lane {
+            index,
+            y: job.y0,
+            job,
+            seg: 0,
+            seg_end: f64::NEG_INFINITY,
+            model,
+            consts: model.coeff_consts(),
+            linear: None,
+            h_max: opts.tol.h_max,
+            t: 0.0,
+            h: 1e-12,
+            brk: f64::INFINITY,
+            piece: Piece::Other,
+            quiet_to: f64::NEG_INFINITY,
+            stats: Stats::default(),
+            detector: OnlineDetector::new(opts.detector),
+            spikes: Vec::new(),
+            step: (0.0, false, 0.0),
+        };
+        lane.begin_segment(&opts.tol);
+        lane
+    }
+
+    /// Enters segment `self.seg` or the first non-empty one after it; false past the last.
+    fn begin_segment(&mut self, tol: &Tolerances) -> bool {
+        let segs = self.job.segments;
+        while let Some(&(start, model)) = segs.get(self.seg) {
+            let end = segs
+                .get(self.seg + 1)
+                .map_or(self.job.t1, |s| s.0)
+                .min(self.job.t1);
+            if end <= start {
+                self.seg += 1;
+                continue;
+            }
+            self.model = model;
+            self.consts = model.coeff_consts();
+            self.seg_end = end;
+            self.h_max = match self.job.noise.as_deref() {
+                Some(n) => tol.h_max.min(n.h_max()),
+                None => tol.h_max,
+            };
+            if tol.quiet.is_some() && !matches!(&self.linear, Some((m, _)) if *m == model) {
+                self.linear = Some((model, Linear::new(&model)));
+            }
+            self.t = start;
+            self.brk = self.job.drive.next_break(start);
+            self.piece = self.job.drive.piece(start);
+            self.quiet_to = self.job.drive.quiet_until(start);
+            return true;
+        }
+        false
+    }
+
+    fn observe(&mut self, info: &StepInfo, on_step: &mut impl FnMut(usize, &StepInfo)) {
+        if let Some(s) = self.detector.push(info.t, info.y.s, info.s_ext) {
+            self.spikes.push(s);
+        }
+        on_step(self.index, info);
+    }
+
+    /// Advances through segment ends and quiet stretches to the next attempted step;
+    /// true when there is one, false when the run is over.
+    fn prepare(
+        &mut self,
+        tol: &Tolerances,
+        on_step: &mut impl FnMut(usize, &StepInfo),
+    ) -> Result<bool> {
+        loop {
+            if self.seg >= self.job.segments.len() {
+                return Ok(false);
+            }
+            if self.t >= self.seg_end {
+                if !self.y.is_physical() {
+                    return Err(Error::Integration(format!(
+                        "state became unphysical: {:?}",
+                        self.y
+                    )));
+                }
+                self.seg += 1;
+                if !self.begin_segment(tol) {
+                    return Ok(false);
+                }
+                continue;
+            }
+            let drive = self.job.drive;
+            while self.brk <= self.t {
+                self.brk = drive.next_break(self.t);
+                self.piece = drive.piece(self.t);
+                self.quiet_to = drive.quiet_until(self.t);
+            }
+            let limit = self.seg_end.min(self.brk);
+            if let (Some(q), Some((_, Some(lin)))) = (&tol.quiet, &self.linear)
+                && limit - self.t > 2.0 * self.h
+                && self.quiet_to >= limit
+                && (lin.is_quiet(&self.y, q)
+                    || q.settle_at_end.is_some_and(|m| {
+                        limit >= self.seg_end && lin.is_settling(&self.model, &self.y, q, m)
+                    }))
+            {
+                let y0 = self.y;
+                lin.advance(&mut self.y, limit - self.t, self.job.noise.as_deref_mut());
+                self.stats.skipped += 1;
+                let info = StepInfo::new(
+                    (self.t, limit),
+                    (y0, self.y),
+                    0.0,
+                    true,
+                    self.model.coeffs(&y0, 0.0),
+                );
+                self.t = limit;
+                self.observe(&info, on_step);
+                continue;
+            }
+            let mut h = self.h.min(self.h_max);
+            let mut hits_limit = false;
+            if limit - (self.t + h) < 1e-17 {
+                h = limit - self.t;
+                hits_limit = true;
+            }
+            self.step = (h, hits_limit, limit);
+            return Ok(true);
+        }
+    }
+
+    /// Puts the attempted step's inputs into lane `l` of the batch.
+    fn load(&self, b: &mut Batch, l: usize) {
+        let (h, _, _) = self.step;
+        let drive = self.job.drive;
+        b.n1[l] = self.y.n1;
+        b.n2[l] = self.y.n2;
+        b.s[l] = self.y.s;
+        b.h[l] = h;
+        b.s0[l] = self.piece.s_ext(drive, self.t);
+        b.sm[l] = self.piece.s_ext(drive, self.t + 0.5 * h);
+        if b.loaded[l] != Some((self.index, self.seg)) {
+            b.set_consts(l, &self.consts);
+            b.loaded[l] = Some((self.index, self.seg));
+        }
+    }
+
+    /// Accepts or rejects the attempted step from the batch's lane `l`.
+    fn complete(
+        &mut self,
+        b: &Batch,
+        l: usize,
+        on_step: &mut impl FnMut(usize, &StepInfo),
+    ) -> Result<()> {
+        let (h, hits_limit, limit) = self.step;
+        let err = b.err[l];
+        if !err.is_finite() || err > 1.0 {
+            self.stats.rejected += 1;
+            self.h = h * b.shrink[l];
+            if self.h < 1e-20 {
+                return Err(Error::Integration(format!(
+                    "integrator step size collapsed at t = {:e} s (state {:?})",
+                    self.t, self.y
+                )));
+            }
+            return Ok(());
+        }
+        self.stats.steps += 1;
+        let t = self.t;
+        let t_new = if hits_limit { limit } else { t + h };
+        let mut y_new = State {
+            n1: b.hi_n1[l],
+            n2: b.hi_n2[l],
+            s: b.hi_s[l],
+        };
+        if let Some(n) = self.job.noise.as_deref_mut() {
+            n.kick(&self.model, &mut y_new, h);
+        }
+        let drive = self.job.drive;
+        let s_end = if hits_limit && limit == self.brk {
+            self.piece.s_ext(drive, t + h * (1.0 - 1e-9))
+        } else {
+            self.piece.s_ext(drive, t_new)
+        };
+        let cm = Coeffs {
+            a: [b.am[0][l], b.am[1][l], b.am[2][l]],
+            b: [b.bm[0][l], b.bm[1][l], b.bm[2][l]],
+        };
+        let info = StepInfo::new((t, t_new), (self.y, y_new), s_end, false, cm);
+        self.y = y_new;
+        self.t = t_new;
+        self.observe(&info, on_step);
+        let grow = b.grow[l];
+        if !hits_limit || h * grow > self.h {
+            self.h = (h * grow).min(self.h_max);
+        }
+        Ok(())
+    }
+
+    fn finish(mut self) -> RunResult {
+        if let Some(s) = self.detector.finish() {
+            self.spikes.push(s);
+        }
+        RunResult {
+            spikes: self.spikes,
+            trace: None,
+            end: self.y,
+            stats: self.stats,
+        }
+    }
+}
+
+type Lanes = [f64; LANES];
+
+/// One attempted step of every lane, structure of arrays: inputs, then outputs.
+#[derive(Default)]
+struct Batch {
+    n1: Lanes,
+    n2: Lanes,
+    s: Lanes,
+    h: Lanes,
+    s0: Lanes,
+    sm: Lanes,
+    inv_tau_s: Lanes,
+    inv_tau_ph: Lanes,
+    c1: Lanes,
+    c2: Lanes,
+    c1v: Lanes,
+    c2v: Lanes,
+    ng1: Lanes,
+    ng2: Lanes,
+    pump: Lanes,
+    sp: Lanes,
+    /// The midpoint coefficients (a and b of N₁, N₂, S), kept for [`StepInfo::at`].
+    am: [Lanes; 3],
+    bm: [Lanes; 3],
+    hi_n1: Lanes,
+    hi_n2: Lanes,
+    hi_s: Lanes,
+    err: Lanes,
+    /// Step-size factors after a rejection and after an accepted step.
+    shrink: Lanes,
+    grow: Lanes,
+    /// Whose constants (job, segment) each lane holds: they change only with the segment.
+    loaded: [Option<(usize, usize)>; LANES],
+}
+
+impl Batch {
+    fn set_consts(&mut self, l: usize, c: &CoeffConsts) {
+        self.inv_tau_s[l] = c.inv_tau_s;
+        self.inv_tau_ph[l] = c.inv_tau_ph;
+        self.c1[l] = c.c1;
+        self.c2[l] = c.c2;
+        self.c1v[l] = c.c1v;
+        self.c2v[l] = c.c2v;
+        self.ng1[l] = c.ng1;
+        self.ng2[l] = c.ng2;
+        self.pump[l] = c.pump;
+        self.sp[l] = c.sp;
+    }
+
+    /// A lane without a run: finite inputs whose results nobody reads.
+    fn idle(&mut self, l: usize) {
+        self.n1[l] = 1.0;
+        self.n2[l] = 1.0;
+        self.s[l] = 1.0;
+        self.h[l] = 0.0;
+        self.s0[l] = 0.0;
+        self.sm[l] = 0.0;
+        self.set_consts(l, &CoeffConsts::default());
+        self.loaded[l] = None;
+    }
+}
+
+/// φ₁(z) = (e^z − 1)/z from e = e^z − 1 (as in [`crate::integrate`]).
+#[inline(always)]
+fn phi1(e: f64, z: f64) -> f64 {
+    if z.abs() < 1e-8 { 1.0 + 0.5 * z } else { e / z }
+}
+
+/// The step of [`crate::integrate`] for every lane: start coefficients, the half and full
+/// first-order steps, midpoint coefficients, the second-order step and the error norm, in
+/// the same operations and order as there.
+#[inline(always)]
+fn step_all(b: &mut Batch, tol: &Tolerances) {
+    for l in 0..LANES {
+        let (n1, n2, s, h) = (b.n1[l], b.n2[l], b.s[l], b.h[l]);
+        let (its, c1v, c2v) = (b.inv_tau_s[l], b.c1v[l], b.c2v[l]);
+        // Yamada::coeffs at the start.
+        let a0 = [
+            -its - c1v * s,
+            -its - c2v * s,
+            b.c1[l] * (n1 - b.ng1[l]) + b.c2[l] * (n2 - b.ng2[l]) - b.inv_tau_ph[l],
+        ];
+        let b0 = [
+            b.pump[l] + c1v * b.ng1[l] * s,
+            c2v * b.ng2[l] * s,
+            b.s0[l] * b.inv_tau_ph[l] + b.sp[l] * n1,
+        ];
+        // Half and full steps with the start coefficients from one e^{ah/2} − 1 each.
+        let y = [n1, n2, s];
+        let mut half = [0.0; 3];
+        let mut low = [0.0; 3];
+        for i in 0..3 {
+            let z = 0.5 * a0[i] * h;
+            let e = exp_m1(z);
+            let p = phi1(e, z);
+            let p2 = p * (e + 2.0) * 0.5;
+            let e2 = e * (e + 2.0);
+            half[i] = y[i] + y[i] * e + b0[i] * 0.5 * h * p;
+            low[i] = y[i] + y[i] * e2 + b0[i] * h * p2;
+        }
+        // Yamada::coeffs at the midpoint.
+        let (hn1, hn2, hs) = (half[0], half[1], half[2]);
+        let am = [
+            -its - c1v * hs,
+            -its - c2v * hs,
+            b.c1[l] * (hn1 - b.ng1[l]) + b.c2[l] * (hn2 - b.ng2[l]) - b.inv_tau_ph[l],
+        ];
+        let bm = [
+            b.pump[l] + c1v * b.ng1[l] * hs,
+            c2v * b.ng2[l] * hs,
+            b.sm[l] * b.inv_tau_ph[l] + b.sp[l] * hn1,
+        ];
+        let mut high = [0.0; 3];
+        for i in 0..3 {
+            let z = am[i] * h;
+            let e = exp_m1(z);
+            high[i] = y[i] + y[i] * e + bm[i] * h * phi1(e, z);
+        }
+        // error_norm of crate::integrate.
+        let e = |x0: f64, hi: f64, lo: f64, atol: f64| {
+            (hi - lo).abs() / (atol + tol.rtol * x0.abs().max(hi.abs()))
+        };
+        let err = e(n1, high[0], low[0], tol.atol_n)
+            .max(e(n2, high[1], low[1], tol.atol_n))
+            .max(e(s, high[2], low[2], tol.atol_s));
+        b.err[l] = err;
+        // The step-size factors of crate::integrate after a rejected and an accepted step
+        // (the error estimate is O(h²), hence ^½).
+        let r = 0.9 / err.sqrt();
+        b.shrink[l] = if err.is_finite() { r.max(0.2) } else { 0.1 };
+        b.grow[l] = if err > 0.0 { r.clamp(0.2, 4.0) } else { 4.0 };
+        for i in 0..3 {
+            b.am[i][l] = am[i];
+            b.bm[i][l] = bm[i];
+        }
+        b.hi_n1[l] = high[0];
+        b.hi_n2[l] = high[1];
+        b.hi_s[l] = high[2];
+    }
+}
+
+fn step_plain(b: &mut Batch, tol: &Tolerances) {
+    step_all(b, tol)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,fma")]
+fn step_avx512(b: &mut Batch, tol: &Tolerances) {
+    step_all(b, tol)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn step_avx2(b: &mut Batch, tol: &Tolerances) {
+    step_all(b, tol)
+}
+
+/// The widest kernel this CPU runs. All three give the same bits: Rust never contracts
+/// a·b + c, and the only fused operations are `exp_m1`'s explicit, exactly rounded
+/// `mul_add`s (a library call on the plain kernel, which only CPUs without FMA units use).
+fn pick_kernel() -> fn(&mut Batch, &Tolerances) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx512f")
+            && std::arch::is_x86_feature_detected!("fma")
+        {
+            // SAFETY: the CPU has AVX-512F and FMA (checked on the line above).
+            return |b, t| unsafe { step_avx512(b, t) };
+        }
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+        {
+            // SAFETY: the CPU has AVX2 and FMA (checked on the line above).
+            return |b, t| unsafe { step_avx2(b, t) };
+        }
+    }
+    step_plain
+}
