@@ -2,7 +2,8 @@
 
 use crate::encoding::{InputEncoding, OBS_DIM, default_input_scale, encode};
 use nn::{Dense, Lif, Param, Surrogate, activation};
-use rand::Rng;
+use rand::{Rng, RngCore};
+use rand_distr::{Distribution, StandardNormal};
 
 /// Width of the action.
 pub const ACTION_DIM: usize = 2;
@@ -238,12 +239,39 @@ impl SpikingActor {
     /// Keeps the activations for [`SpikingActor::backward`].
     pub fn forward(&mut self, obs: &[f32], batch: usize) -> &[f32] {
         let mut cache = std::mem::take(&mut self.cache);
-        self.run(obs, batch, &mut cache);
+        self.run(obs, batch, &mut cache, None);
         self.cache = cache;
         &self.cache.action
     }
 
-    fn run(&self, obs: &[f32], batch: usize, c: &mut Cache) {
+    /// [`SpikingActor::forward`] with a stochastic layer 2, a cheap surrogate of the noisy
+    /// laser array: every layer-2 input current is multiplied by `1 + sigma·ξ`, ξ ~ N(0, 1)
+    /// from `rng`, before the LIF threshold, as amplitude noise on the pulses injected into
+    /// the lasers would (relative σ ≈ 0.2–0.4% makes the array's error rate the paper's; see
+    /// docs/results/coinfer.md). A current within a few σ of V_th then fires at random. The
+    /// backward treats the factor as 1 (straight through), and the margin term sees the
+    /// noisy currents.
+    pub fn forward_noisy(
+        &mut self,
+        obs: &[f32],
+        batch: usize,
+        sigma: f32,
+        rng: &mut impl RngCore,
+    ) -> &[f32] {
+        let mut cache = std::mem::take(&mut self.cache);
+        self.run(obs, batch, &mut cache, Some((sigma, rng)));
+        self.cache = cache;
+        &self.cache.action
+    }
+
+    /// The forward pass; `noise` = (σ, generator) makes layer 2 stochastic.
+    fn run(
+        &self,
+        obs: &[f32],
+        batch: usize,
+        c: &mut Cache,
+        noise: Option<(f32, &mut dyn RngCore)>,
+    ) {
         let cfg = &self.config;
         let t = cfg.steps;
         c.resize(cfg, batch);
@@ -259,6 +287,12 @@ impl SpikingActor {
         self.fc1.forward(&c.x, batch, &mut c.i1);
         self.lif1.forward(&c.i1, t, &mut c.s1, &mut c.u1);
         self.fc2.forward(&c.s1, t * batch, &mut c.i2);
+        if let Some((sigma, rng)) = noise {
+            for i in &mut c.i2 {
+                let xi: f32 = StandardNormal.sample(rng);
+                *i *= 1.0 + sigma * xi;
+            }
+        }
         self.lif2.forward(&c.i2, t, &mut c.s2, &mut c.u2);
         self.fc3.forward(&c.s2, t * batch, &mut c.o3);
         // Decode: mean over T, then tanh.
@@ -322,7 +356,7 @@ impl SpikingActor {
     /// The action for one raw observation (no exploration noise).
     pub fn act(&mut self, obs: &[f32]) -> [f32; ACTION_DIM] {
         let mut c = std::mem::take(&mut self.single);
-        self.run(obs, 1, &mut c);
+        self.run(obs, 1, &mut c, None);
         let a = [c.action[0], c.action[1]];
         self.single = c;
         a

@@ -442,3 +442,48 @@ fn layer2_split_calls_once_per_step() {
     assert_eq!(taps.layer2_current.len(), 12);
     assert_eq!(taps.layer2_spikes, vec![1.0; 12]);
 }
+
+/// The stochastic layer 2 (`forward_noisy`), T = 1: obs = e₀ gives s1 = [1, 0] and layer-2
+/// currents [1.003, 2.0] (V_th = 1). With every current scaled by 1 + σξ, σ = 0.003, neuron 0
+/// fires when ξ > −0.003 / (1.003 · 0.003), with probability Φ(0.99701) = 0.8406; neuron 1
+/// always. So the layer-2 rate over a batch is (0.8406 + 1) / 2 = 0.9203, with binomial
+/// standard error √(0.8406 · 0.1594 / 4000) / 2 = 0.0029 at 4,000 samples.
+#[test]
+fn a_noisy_layer_two_fires_near_threshold_currents_at_the_gaussian_rate() {
+    let mut w1 = vec![0.0; 2 * OBS_DIM];
+    w1[0] = 1.2;
+    w1[OBS_DIM] = 0.6;
+    let fc1 = Dense::from_weights(w1, 2, OBS_DIM, None);
+    let fc2 = Dense::from_weights(vec![1.003, 0.0, 2.0, 0.0], 2, 2, None);
+    let fc3 = Dense::from_weights(vec![0.5, -1.0, 0.25, 0.75], 2, 2, None);
+    let mut actor = SpikingActor::from_layers(tiny_config(1), fc1, fc2, fc3);
+    let mut obs = [0.0; OBS_DIM];
+    obs[0] = 1.0;
+    let n = 4000;
+    let batch: Vec<f32> = (0..n).flat_map(|_| obs).collect();
+    let clean = actor.forward(&batch, n).to_vec();
+    assert_eq!(actor.firing_rates().1, 1.0);
+    // σ = 0 is the plain forward, to the bit.
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    assert_eq!(actor.forward_noisy(&batch, n, 0.0, &mut rng), &clean[..]);
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    let noisy = actor.forward_noisy(&batch, n, 0.003, &mut rng).to_vec();
+    let rate = actor.firing_rates().1;
+    assert!((rate - 0.9203).abs() < 4.0 * 0.0029, "layer-2 rate {rate}");
+    // Same seed, same draws.
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    assert_eq!(actor.forward_noisy(&batch, n, 0.003, &mut rng), &noisy[..]);
+    // Far from the threshold nothing changes: at σ = 0.003 a current of 2 V_th never drops
+    // below V_th, so every action takes one of the two values a clean forward can give.
+    let fired = tanh_action(&[1.0, 1.0]);
+    let missed = tanh_action(&[0.0, 1.0]);
+    for a in noisy.chunks(2) {
+        assert!(a == fired || a == missed, "{a:?}");
+    }
+}
+
+/// The action of the T = 1 test Actor above for layer-2 spikes `s2`.
+fn tanh_action(s2: &[f32; 2]) -> [f32; 2] {
+    let z = [0.5 * s2[0] - 1.0 * s2[1], 0.25 * s2[0] + 0.75 * s2[1]];
+    [z[0].tanh(), z[1].tanh()]
+}

@@ -27,6 +27,8 @@ pub struct Td3Params {
     pub policy_delay: u32,
     /// Extra terms of the Actor loss (pre-tanh, layer-2 margin and rate; all 0 = off).
     pub penalties: ActorPenalties,
+    /// Relative σ of the stochastic layer 2 in the Actor-loss forward (0 = off).
+    pub layer2_current_noise: f32,
 }
 
 /// What one update measured (for logs and `metrics.csv`).
@@ -182,6 +184,7 @@ impl Td3 {
             noise_clip: cfg.noise_clip,
             policy_delay: cfg.policy_delay,
             penalties: cfg.actor_penalties(),
+            layer2_current_noise: cfg.layer2_current_noise,
         };
         Ok(Self::from_networks(
             actor,
@@ -349,7 +352,14 @@ impl Td3 {
         // Delayed Actor step: loss −mean Q1(s, π(s)) (+ the penalties' terms).
         // Its gradient reaches the Actor through Q1's action input (Critic weights
         // untouched), then surrogate BPTT.
-        let action = self.actor.forward(&b.obs, n);
+        // The noisy layer 2 draws from the update stream only when it is on, so runs
+        // without it keep their numbers.
+        let action = if p.layer2_current_noise > 0.0 {
+            self.actor
+                .forward_noisy(&b.obs, n, p.layer2_current_noise, &mut self.rng)
+        } else {
+            self.actor.forward(&b.obs, n)
+        };
         let q = self.critic1.forward(&b.obs, action, n);
         stats.actor_loss = Some(-q.iter().sum::<f32>() / n as f32);
         stats.firing_rates = Some(self.actor.firing_rates());

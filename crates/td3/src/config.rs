@@ -153,6 +153,11 @@ pub struct TrainConfig {
     pub layer2_rate_penalty: f32,
     /// Firing rate of layer 2 above which the rate term acts.
     pub layer2_rate_target: f32,
+    /// Hardware-aware: relative σ of a stochastic layer 2 in the Actor-loss forward pass
+    /// (`SpikingActor::forward_noisy`: every layer-2 current times 1 + σξ), a surrogate of
+    /// the noisy laser array. 0 = off; the `paper` noise level corresponds to about 0.0025
+    /// (σ ≈ 1.6 × the calibrated logistic width, 0.15% of the threshold).
+    pub layer2_current_noise: f32,
     /// Exploration noise std at step 0.
     pub expl_noise_start: f32,
     /// Exploration noise std after the decay.
@@ -259,6 +264,7 @@ impl Default for TrainConfig {
             layer2_margin_width: 0.02,
             layer2_rate_penalty: 0.0,
             layer2_rate_target: 0.8,
+            layer2_current_noise: 0.0,
             expl_noise_start: 1.0,
             expl_noise_end: 0.1,
             expl_noise_decay_steps: 500_000,
@@ -428,6 +434,15 @@ impl TrainConfig {
                 "layer2_margin_width",
                 self.layer2_margin_width,
                 "must be in (0, 1]",
+            ));
+        }
+        if !(self.layer2_current_noise.is_finite()
+            && (0.0..=0.2).contains(&self.layer2_current_noise))
+        {
+            return Err(range(
+                "layer2_current_noise",
+                self.layer2_current_noise,
+                "must be in [0, 0.2]",
             ));
         }
         if !(0.0..=1.0).contains(&self.layer2_rate_target) {
@@ -714,6 +729,13 @@ mod tests {
             TrainConfig {
                 layer2_margin_penalty: 100.0,
                 layer2_margin_width: 0.02,
+                ..preact.clone()
+            }
+        );
+        assert_eq!(
+            read("hw-noise.toml"),
+            TrainConfig {
+                layer2_current_noise: 0.0025,
                 ..preact
             }
         );
@@ -805,6 +827,14 @@ mod tests {
         );
         let e = bad("train_lidar_noise = -0.1\n");
         assert!(e.contains("train_lidar_noise"), "{e}");
+        for v in ["-0.001", "0.5", "nan"] {
+            let e = bad(&format!("layer2_current_noise = {v}\n"));
+            assert!(
+                e.contains("layer2_current_noise") && e.contains("[0, 0.2]"),
+                "{v}: {e}"
+            );
+        }
+        assert!(TrainConfig::from_toml_str("layer2_current_noise = 0.0025\n").is_ok());
     }
 
     #[test]

@@ -293,6 +293,31 @@ fn same_seed_gives_bit_identical_weights_serial_or_parallel() {
 }
 
 #[test]
+fn a_stochastic_layer_two_changes_the_actor_step_and_stays_seeded() {
+    let replay = random_replay(5, 400);
+    let run = |noise: f32| {
+        let mut agent = Td3::new(&TrainConfig {
+            layer2_current_noise: noise,
+            ..small_config(7)
+        })
+        .unwrap();
+        for _ in 0..6 {
+            agent.update(&replay);
+        }
+        all_params(&agent)
+    };
+    let clean = run(0.0);
+    let noisy = run(0.05);
+    assert_eq!(noisy, run(0.05), "same seed, same noise draws");
+    // all_params starts with the Actor's three weight matrices.
+    assert_ne!(
+        clean[..3],
+        noisy[..3],
+        "the Actor's step saw the noisy layer 2"
+    );
+}
+
+#[test]
 fn checkpoint_resume_continues_identically() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("ckpt.safetensors");
