@@ -11,12 +11,10 @@
 //! one-laser integrator, which the lanes agree with to rounding.
 
 use crate::calibrate::{Fifty, Plan, fifty_percent_point};
-use crate::detect::Spike;
-use crate::detect::{Detector, OnlineDetector};
+use crate::detect::{Detector, OnlineDetector, Spike};
 use crate::drive::{Drive, Pulse, PulseShape, PulseTrain, check_slot};
 use crate::error::{Error, Result};
-use crate::integrate::StepInfo;
-use crate::integrate::Tolerances;
+use crate::integrate::{StepInfo, Tolerances};
 use crate::lanes::{Job, LANES, simulate_lanes};
 use crate::model::Yamada;
 use crate::neuron::{MAX_PROBE_AMPLITUDE, Neuron, PROBE_WATCH};
@@ -243,19 +241,7 @@ impl LaserArray {
                 &format!("must be < {}", cfg.channels),
             )
         })?;
-        if let Some((j, v)) = u
-            .iter()
-            .enumerate()
-            .find(|(_, v)| !(v.is_finite() && **v >= 0.0))
-        {
-            return Err(Error::range(
-                "array input",
-                &format!("u[{j}][{c}]"),
-                *v,
-                "must be >= 0",
-            ));
-        }
-        let amps: Vec<f64> = u.iter().map(|&x| ch.k * x).collect();
+        let amps = amplitudes(ch, c, u.iter().copied())?;
         let t_end = u.len() as f64 * cfg.period;
         run_amplitudes(cfg, c, ch, &amps, cfg.noise.seed, t_end, record)
     }
@@ -300,9 +286,7 @@ impl LaserArray {
         };
         Ok(ArrayOutput { spikes, traces })
     }
-}
 
-impl LaserArray {
     /// Every channel without traces on [`crate::lanes`]: groups of [`CHANNELS_PER_TASK`]
     /// channels in parallel, each group [`LANES`] at a time.
     fn run_on_lanes(&self, inputs: &[Vec<f64>]) -> Result<Vec<ChannelOutput>> {
@@ -316,23 +300,7 @@ impl LaserArray {
                     .iter()
                     .map(|&c| {
                         let ch = &self.channels[c];
-                        let amps = inputs
-                            .iter()
-                            .enumerate()
-                            .map(|(j, row)| {
-                                let v = row[c];
-                                if v.is_finite() && v >= 0.0 {
-                                    Ok(ch.k * v)
-                                } else {
-                                    Err(Error::range(
-                                        "array input",
-                                        &format!("u[{j}][{c}]"),
-                                        v,
-                                        "must be >= 0",
-                                    ))
-                                }
-                            })
-                            .collect::<Result<Vec<f64>>>()?;
+                        let amps = amplitudes(ch, c, inputs.iter().map(|row| row[c]))?;
                         Ok((c, ch, amps, cfg.noise.seed))
                     })
                     .collect::<Result<Vec<_>>>()?;
@@ -341,6 +309,24 @@ impl LaserArray {
             .collect::<Result<Vec<_>>>()?;
         Ok(groups.into_iter().flatten().collect())
     }
+}
+
+/// Channel `c`'s inputs `u` (one per sample, each ≥ 0) as injected peak photons.
+fn amplitudes(ch: &Channel, c: usize, u: impl Iterator<Item = f64>) -> Result<Vec<f64>> {
+    u.enumerate()
+        .map(|(j, v)| {
+            if v.is_finite() && v >= 0.0 {
+                Ok(ch.k * v)
+            } else {
+                Err(Error::range(
+                    "array input",
+                    &format!("u[{j}][{c}]"),
+                    v,
+                    "must be >= 0",
+                ))
+            }
+        })
+        .collect()
 }
 
 /// Channels per parallel task of [`LaserArray::run`]: four lane groups, so a lane whose
