@@ -23,7 +23,7 @@
 //!
 //! `cargo bench -p td3 --bench update` times one full update (both Critics, and the delayed
 //! Actor step amortised: each iteration is 2 updates) at batch 64 and 256, single-threaded
-//! and with 2 threads; `cargo run --release -p td3 --example speed` prints the figures
+//! and with 2 threads; `cargo run --release -p td3 --example update_speed` prints the figures
 //! `photonav bench` reports ([`bench::td3_updates_per_s`], `snn::bench::actor_inference_us`).
 //! With `threads = 2` the twin Critics train on one thread each (results are bit-identical
 //! to the serial order) and large products use both cores.

@@ -2,8 +2,8 @@
 //! `photonav bench` does not cover (noise, one sample from rest):
 //!
 //! ```text
-//! cargo run --release -p dfbsa --example speed [clean|noisy] [PERIOD_S] [SAMPLES] [CHANNELS]
-//! cargo run --release -p dfbsa --example speed steps      # integrator steps per sample
+//! cargo run --release -p dfbsa --example laser_speed [clean|noisy] [PERIOD_S] [SAMPLES] [CHANNELS]
+//! cargo run --release -p dfbsa --example laser_speed steps      # integrator steps per sample
 //! ```
 //!
 //! `clean 5e-9 100 128` is `photonav bench`'s `laser_channel_samples_per_s` workload;

@@ -1,6 +1,6 @@
 //! Prints the `photonav bench` figures of this crate and of `snn`.
 //!
-//! Run: `cargo run --release -p td3 --example speed`
+//! Run: `cargo run --release -p td3 --example update_speed`
 
 fn main() {
     for batch in [64, 256] {

@@ -1,4 +1,0 @@
-//! Prints env steps/s of the standard workload (`cargo run --release -p navsim --example speed`).
-fn main() {
-    println!("{:.0} steps/s", navsim::workload::env_steps_per_s(3.0));
-}
