@@ -14,7 +14,7 @@ for out in sys.argv[1:]:
     groups = {"task1": [], "task2": [], "worlds": []}
     for path in sorted(glob.glob(out + "/*/coinfer.json")):
         name = path.split("/")[-2]
-        group = name if name in ("task1", "task2") else name.split("-")[0]
+        group = name.split("-")[0]  # task1-s0 -> task1; barn-003 -> worlds
         groups[group if group in groups else "worlds"].append(json.load(open(path)))
     for group, runs in groups.items():
         bins = [b for d in runs for b in d["error_by_margin"]["bins"]]
