@@ -10,6 +10,7 @@
 //! | [`suite`] | benchmark suites of fixed tasks: success, time, path length, BARN score |
 //! | [`worlds`] | generated benchmark worlds (BARN-style clutter) written as scenario files |
 //! | [`coinfer`] | co-inference on the laser array, noise sweeps, lab export |
+//! | [`margin`] | a hardware-aware layer 2 by a margin fit, without retraining |
 //! | [`laser`] | the laser neuron's demo figures and speed workload |
 //! | [`input_csv`] | observation and action rows from CSV files (`photonav act`, `sim`) |
 //! | [`bench`] | `photonav bench`: machine, speed figures, GEMM limit, Python baselines, ratios |
@@ -28,6 +29,7 @@ pub mod eval;
 pub mod figures;
 pub mod input_csv;
 pub mod laser;
+pub mod margin;
 pub mod metrics_csv;
 pub mod regenerate;
 pub mod report;

@@ -43,6 +43,9 @@ enum Command {
     Ablate(cmd::ablate::AblateArgs),
     /// Co-inference: the Actor's layer 2 on the simulated DFB-SA laser array; sweep, export, score.
     Coinfer(cmd::coinfer::CoinferArgs),
+    /// Hardware-aware layer 2 without retraining: refit fc2 so that its spikes stay clear
+    /// of the lasers' noisy threshold, with the same decisions on the states the Actor visits.
+    MarginFit(cmd::margin_fit::MarginFitArgs),
     /// ROS 2 over Zenoh: drive a robot with the Actor, serve the world as a robot, a router.
     Ros(cmd::ros::RosArgs),
 }
@@ -63,6 +66,7 @@ fn main() {
         Some(Command::Worlds(a)) => cmd::worlds::run(&a),
         Some(Command::Ablate(a)) => cmd::ablate::run(&a),
         Some(Command::Coinfer(a)) => cmd::coinfer::run(&a),
+        Some(Command::MarginFit(a)) => cmd::margin_fit::run(&a),
         Some(Command::Ros(a)) => cmd::ros::run(&a),
         None => cmd::run::run(None),
     };

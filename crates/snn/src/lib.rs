@@ -76,6 +76,7 @@ pub mod actor;
 pub mod bench;
 pub mod encoding;
 pub mod infer;
+pub mod margin;
 pub mod model_file;
 
 pub use actor::{ACTION_DIM, ActorConfig, ActorPenalties, ActorTaps, SpikingActor};

@@ -100,6 +100,41 @@ pub struct MixEntry {
     pub weight: f64,
 }
 
+/// Checks `[[mix]]` entries: exactly one of `scenario` and `kind`, a non-empty path, a
+/// finite weight > 0. Errors name `mix[i].field`.
+pub fn validate_mix(mix: &[MixEntry]) -> Result<(), ConfigError> {
+    for (index, e) in mix.iter().enumerate() {
+        let err = |field, msg: String| ConfigError::Mix { index, field, msg };
+        match (&e.scenario, &e.kind) {
+            (Some(_), Some(_)) => {
+                return Err(err(
+                    "kind",
+                    "give either `scenario` (a file) or `kind` (a generator), not both".into(),
+                ));
+            }
+            (None, None) => {
+                return Err(err(
+                    "scenario",
+                    "missing: give `scenario = \"FILE\"` or `kind` = \"rooms\", \
+                     \"clutter\" or \"corridor\""
+                        .into(),
+                ));
+            }
+            (Some(s), None) if s.trim().is_empty() => {
+                return Err(err("scenario", "is empty".into()));
+            }
+            _ => {}
+        }
+        if !(e.weight.is_finite() && e.weight > 0.0) {
+            return Err(err(
+                "weight",
+                format!("must be a finite number > 0 (got {})", e.weight),
+            ));
+        }
+    }
+    Ok(())
+}
+
 fn one() -> f64 {
     1.0
 }
@@ -531,36 +566,7 @@ impl TrainConfig {
     }
 
     fn validate_mix(&self) -> Result<(), ConfigError> {
-        for (index, e) in self.mix.iter().enumerate() {
-            let err = |field, msg: String| ConfigError::Mix { index, field, msg };
-            match (&e.scenario, &e.kind) {
-                (Some(_), Some(_)) => {
-                    return Err(err(
-                        "kind",
-                        "give either `scenario` (a file) or `kind` (a generator), not both".into(),
-                    ));
-                }
-                (None, None) => {
-                    return Err(err(
-                        "scenario",
-                        "missing: give `scenario = \"FILE\"` or `kind` = \"rooms\", \
-                         \"clutter\" or \"corridor\""
-                            .into(),
-                    ));
-                }
-                (Some(s), None) if s.trim().is_empty() => {
-                    return Err(err("scenario", "is empty".into()));
-                }
-                _ => {}
-            }
-            if !(e.weight.is_finite() && e.weight > 0.0) {
-                return Err(err(
-                    "weight",
-                    format!("must be a finite number > 0 (got {})", e.weight),
-                ));
-            }
-        }
-        Ok(())
+        validate_mix(&self.mix)
     }
 
     /// Sizes against the workspace limits (`limits` crate) and the replay buffer against

@@ -212,11 +212,21 @@ const MIX_SEED: u64 = 0x0a11_3e1d;
 /// The training world mix of `cfg` (`None` when `mix` is empty): scenario files loaded (an
 /// unreadable or invalid one is an error naming `mix[i].scenario`), generators as named.
 pub fn load_mix(cfg: &TrainConfig) -> Result<Option<WorldMix>, TrainError> {
-    if cfg.mix.is_empty() {
+    mix_from_entries(&cfg.mix, cfg.seed ^ MIX_SEED, cfg.train_lidar_noise)
+}
+
+/// A world mix from `[[mix]]` entries already validated (exactly one of `scenario` and
+/// `kind` each), drawn with `seed`; `None` when there are none. Errors as [`load_mix`].
+pub fn mix_from_entries(
+    mix: &[crate::config::MixEntry],
+    seed: u64,
+    lidar_noise: Option<f64>,
+) -> Result<Option<WorldMix>, TrainError> {
+    if mix.is_empty() {
         return Ok(None);
     }
-    let mut entries = Vec::with_capacity(cfg.mix.len());
-    for (index, e) in cfg.mix.iter().enumerate() {
+    let mut entries = Vec::with_capacity(mix.len());
+    for (index, e) in mix.iter().enumerate() {
         let source = match (&e.scenario, e.kind) {
             (Some(path), _) => {
                 let sc = Scenario::from_file(path).map_err(|error| TrainError::MixScenario {
@@ -239,11 +249,7 @@ pub fn load_mix(cfg: &TrainConfig) -> Result<Option<WorldMix>, TrainError> {
         };
         entries.push((source, e.weight));
     }
-    Ok(Some(WorldMix::new(
-        entries,
-        cfg.seed ^ MIX_SEED,
-        cfg.train_lidar_noise,
-    )?))
+    Ok(Some(WorldMix::new(entries, seed, lidar_noise)?))
 }
 
 impl Trainer {

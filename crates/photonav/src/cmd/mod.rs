@@ -9,6 +9,7 @@ pub mod coinfer;
 pub mod energy;
 pub mod eval;
 pub mod laser;
+pub mod margin_fit;
 pub mod render;
 pub mod report;
 pub mod ros;

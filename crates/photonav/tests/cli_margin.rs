@@ -1,0 +1,102 @@
+//! `photonav margin-fit`: bad settings name the file and key and write nothing; a small fit
+//! of the bundled model writes a loadable Actor whose layer-2 currents moved away from V_th.
+
+mod common;
+
+use common::photonav;
+use snn::SpikingActor;
+use std::path::Path;
+
+fn stderr(o: &std::process::Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn config(dir: &Path, text: &str) -> String {
+    let path = dir.join("fit.toml");
+    std::fs::write(&path, text).unwrap();
+    path.to_str().unwrap().to_string()
+}
+
+#[test]
+fn bad_settings_name_file_and_key_and_write_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    for (text, key) in [
+        ("margin = 0.0\n", "margin"),
+        ("stpes = 10\n", "stpes"),
+        ("episodes = 1000000\n", "episodes"),
+        (
+            "[[mix]]\nscenario = \"scenarios/none.toml\"\nweight = 1.0\n",
+            "none.toml",
+        ),
+    ] {
+        let cfg = config(dir.path(), text);
+        let o = photonav(&[
+            "margin-fit",
+            "--config",
+            &cfg,
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(!o.status.success(), "{text}");
+        let msg = stderr(&o);
+        assert!(msg.contains(key), "{text}: {msg}");
+        assert!(!out.exists(), "{text}: wrote {}", out.display());
+    }
+}
+
+#[test]
+fn a_small_fit_writes_a_loadable_actor_with_fewer_currents_near_threshold() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("fit");
+    let cfg = config(
+        dir.path(),
+        "episodes = 3\nheldout_episodes = 1\nsteps = 100\nlr = 1e-3\nmargin = 0.05\n\
+         [[mix]]\nscenario = \"scenarios/arena.toml\"\nweight = 1.0\n",
+    );
+    let args = [
+        "margin-fit",
+        "--model",
+        "models/spiking-td3-default.safetensors",
+        "--config",
+        &cfg,
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+    ];
+    let o = photonav(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let summary: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let fit = &summary["fit"];
+    assert!(fit["states"].as_u64().unwrap() > 0);
+    let (before, after) = (&fit["before"], &fit["after"]);
+    // 5% of V_th is a wide band: the bundled model has currents there, and the fit, which
+    // minimises exactly the squared distance into it, leaves fewer.
+    let in_band = |b: &serde_json::Value| b["in_band"].as_u64().unwrap();
+    assert!(in_band(before) > 0, "{before}");
+    assert!(in_band(after) < in_band(before), "{before} -> {after}");
+    let loss = summary["loss"].as_array().unwrap();
+    let at = |i: usize| loss[i][1].as_f64().unwrap();
+    assert!(at(loss.len() - 1) < at(0), "{loss:?}");
+
+    let fitted = SpikingActor::load(&out.join("model.safetensors")).unwrap();
+    let original = SpikingActor::load(
+        Path::new(common::ROOT)
+            .join("models/spiking-td3-default.safetensors")
+            .as_path(),
+    )
+    .unwrap();
+    assert_eq!(fitted.fc1.weight.value, original.fc1.weight.value);
+    assert_ne!(fitted.fc2.weight.value, original.fc2.weight.value);
+    assert!(fitted.fc2.weight.value.iter().all(|&w| w >= 0.0));
+    assert!(out.join("config.toml").exists() && out.join("fit.json").exists());
+
+    // A second fit into the same folder would replace the model: an error.
+    let again = photonav(&args);
+    assert!(!again.status.success());
+    assert!(
+        stderr(&again).contains("model.safetensors exists"),
+        "{}",
+        stderr(&again)
+    );
+}
