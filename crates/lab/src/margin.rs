@@ -242,7 +242,7 @@ pub struct FitSummary {
     pub heldout: StateSet,
     /// The loss every tenth step.
     pub loss: Vec<(usize, f32)>,
-    /// Largest change of one `fc2` weight, and the weights' mean before and after.
+    /// Largest change of one `fc2` weight.
     pub max_weight_change: f32,
     /// Mean `fc2` weight before the fit.
     pub mean_weight_before: f32,
@@ -257,16 +257,21 @@ pub struct FitSummary {
 const FIT_STREAM: u64 = 0x6d61_7267_0001;
 const HELDOUT_STREAM: u64 = 0x6d61_7267_0002;
 
-/// Observations (`[n, 24]`, f32) the Actor meets in `episodes` episodes of `mix`, acting
-/// with its deterministic action plus `N(0, noise²)` per component (clipped to [−1, 1]).
-/// Returns the rows and whether [`MAX_STATES`] stopped the collection.
+/// Observations (`[n, 24]`, f32) the Actor meets in `episodes` episodes of the config's mix,
+/// acting with its deterministic action plus `N(0, action_noise²)` per component (clipped to
+/// [−1, 1]). Worlds and noise are drawn from the seed stream `stream`, so each set has its
+/// own and the held-out states do not depend on how many episodes are fitted. Returns the
+/// rows and whether [`MAX_STATES`] stopped the collection.
 fn collect(
     actor: &SpikingActor,
-    mix: &mut WorldMix,
+    cfg: &MarginFitConfig,
+    stream: u64,
     episodes: usize,
-    noise: f64,
-    rng: &mut ChaCha8Rng,
 ) -> Result<(Vec<f32>, bool)> {
+    let mut mix: WorldMix = td3::train::mix_from_entries(&cfg.mix, cfg.seed ^ stream, None)?
+        .context("`mix`: needs at least one [[mix]] entry")?;
+    let rng = &mut ChaCha8Rng::seed_from_u64(cfg.seed ^ stream);
+    let noise = cfg.action_noise;
     let normal = rand_distr::Normal::new(0.0, noise.max(0.0)).expect("σ ≥ 0");
     let mut policy = ActorInference::new(actor);
     let mut rows: Vec<f32> = Vec::new();
@@ -305,11 +310,6 @@ fn collect(
     Ok((rows, false))
 }
 
-fn mix(cfg: &MarginFitConfig, stream: u64) -> Result<WorldMix> {
-    td3::train::mix_from_entries(&cfg.mix, cfg.seed ^ stream, None)?
-        .context("`mix`: needs at least one [[mix]] entry")
-}
-
 /// Runs the fit and writes the run folder. `progress(stage, step, loss)` reports the
 /// collection (`"collect"`) and every tenth fit step (`"fit"`).
 pub fn margin_fit(
@@ -333,22 +333,8 @@ pub fn margin_fit(
         );
     }
     progress("collect", 0, 0.0);
-    // Each set has its own worlds and its own action noise, so the held-out states do not
-    // depend on how many episodes are fitted: settings are compared on the same states.
-    let (fit_obs, fit_capped) = collect(
-        &original,
-        &mut mix(cfg, FIT_STREAM)?,
-        cfg.episodes,
-        cfg.action_noise,
-        &mut ChaCha8Rng::seed_from_u64(cfg.seed ^ FIT_STREAM),
-    )?;
-    let (held_obs, held_capped) = collect(
-        &original,
-        &mut mix(cfg, HELDOUT_STREAM)?,
-        cfg.heldout_episodes,
-        cfg.action_noise,
-        &mut ChaCha8Rng::seed_from_u64(cfg.seed ^ HELDOUT_STREAM),
-    )?;
+    let (fit_obs, fit_capped) = collect(&original, cfg, FIT_STREAM, cfg.episodes)?;
+    let (held_obs, held_capped) = collect(&original, cfg, HELDOUT_STREAM, cfg.heldout_episodes)?;
     let n_fit = fit_obs.len() / snn::OBS_DIM;
     let n_held = held_obs.len() / snn::OBS_DIM;
     let s1_fit = layer1_spikes(&original, &fit_obs, n_fit)?;
