@@ -49,6 +49,9 @@ pub struct MarginFitConfig {
     pub lr: f32,
     /// Weight of the pull back to the original weights (0 = off).
     pub anchor: f32,
+    /// `k > 0` puts the fitted weights on multiples of `V_th / (k + ½)`, so that no
+    /// layer-2 current of any input lies within `V_th / (2k + 1)` of V_th; 0 = off.
+    pub quantize: u32,
     /// Where the episodes come from (as a training config's `[[mix]]`).
     pub mix: Vec<MixEntry>,
 }
@@ -70,6 +73,7 @@ impl Default for MarginFitConfig {
             steps: fit.steps,
             lr: fit.lr,
             anchor: fit.anchor,
+            quantize: fit.quantize,
             mix: vec![
                 entry(Some("scenarios/arena.toml"), None, 2.0),
                 entry(None, Some(td3::MixKind::Rooms), 1.0),
@@ -126,6 +130,7 @@ impl MarginFitConfig {
             steps: self.steps,
             lr: self.lr,
             anchor: self.anchor,
+            quantize: self.quantize,
         }
     }
 }
@@ -236,6 +241,9 @@ pub struct FitSummary {
     pub model: String,
     /// The margin, relative to V_th.
     pub margin: f32,
+    /// With `quantize > 0`: the weight grid's step relative to V_th, `1 / (quantize + ½)`.
+    /// No layer-2 current of any input then lies within half of it from V_th.
+    pub weight_step: Option<f32>,
     /// The states fitted.
     pub fit: StateSet,
     /// The held-out states (never fitted).
@@ -365,6 +373,7 @@ pub fn margin_fit(
     let summary = FitSummary {
         model: opts.model.display().to_string(),
         margin: cfg.margin,
+        weight_step: cfg.fit().quantum(1.0),
         fit: StateSet {
             episodes: cfg.episodes,
             states: n_fit,

@@ -1,5 +1,6 @@
 //! `photonav margin-fit`: bad settings name the file and key and write nothing; a small fit
-//! of the bundled model writes a loadable Actor whose layer-2 currents moved away from V_th.
+//! of the bundled model writes a loadable Actor whose layer-2 currents moved away from V_th;
+//! with `quantize` its weights lie on the grid and no current comes near V_th.
 
 mod common;
 
@@ -25,6 +26,7 @@ fn bad_settings_name_file_and_key_and_write_nothing() {
         ("margin = 0.0\n", "margin"),
         ("stpes = 10\n", "stpes"),
         ("episodes = 1000000\n", "episodes"),
+        ("quantize = 5000\n", "quantize"),
         (
             "[[mix]]\nscenario = \"scenarios/none.toml\"\nweight = 1.0\n",
             "none.toml",
@@ -99,4 +101,57 @@ fn a_small_fit_writes_a_loadable_actor_with_fewer_currents_near_threshold() {
         "{}",
         stderr(&again)
     );
+}
+
+/// `quantize = 33`: q = V_th/33.5, so every fc2 weight is a whole multiple of q and no
+/// current, fitted or held out, lies within 1.49% of V_th (`near` counts within 0.1–1%).
+#[test]
+fn a_grid_fit_puts_every_weight_on_the_grid() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("grid");
+    let cfg = config(
+        dir.path(),
+        "episodes = 2\nheldout_episodes = 1\nsteps = 20\nlr = 1e-4\nmargin = 0.03\nquantize = 33\n\
+         [[mix]]\nscenario = \"scenarios/arena.toml\"\nweight = 1.0\n",
+    );
+    let o = photonav(&[
+        "margin-fit",
+        "--model",
+        "models/spiking-td3-default.safetensors",
+        "--config",
+        &cfg,
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let summary: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let q = 1.0 / 33.5;
+    assert!((summary["weight_step"].as_f64().unwrap() - q).abs() < 1e-6);
+    for set in ["fit", "heldout"] {
+        let before = &summary[set]["before"]["near"];
+        let after = &summary[set]["after"]["near"];
+        for (b, a) in before
+            .as_array()
+            .unwrap()
+            .iter()
+            .zip(after.as_array().unwrap())
+        {
+            if a["within"].as_f64().unwrap() <= 0.0101 {
+                assert_eq!(a["samples"], 0, "{set}: {a} (before {b})");
+            }
+        }
+    }
+    // The bundled model itself has currents within 1% of V_th on these states.
+    assert!(
+        summary["fit"]["before"]["near"][3]["samples"]
+            .as_u64()
+            .unwrap()
+            > 0
+    );
+    let fitted = SpikingActor::load(&out.join("model.safetensors")).unwrap();
+    for &w in &fitted.fc2.weight.value {
+        let k = f64::from(w) / q;
+        assert!(w >= 0.0 && (k - k.round()).abs() < 1e-4, "{w}");
+    }
 }

@@ -18,6 +18,15 @@
 //! the original one. Each neuron's problem is convex, and the original weights are a
 //! feasible start (margin 0): the fit trades nothing of the policy for the margin, unlike a
 //! margin term in the Actor loss, which competes with the Critic.
+//!
+//! **Weights on a grid.** A margin fitted on some states holds on those states; another
+//! world brings other layer-1 spike patterns, and some of their currents land near V_th
+//! again. With `quantize = k > 0` the fitted weights are whole multiples of
+//! `q = V_th / (k + ½)`. Every layer-2 current is then a sum of such multiples, `n·q` for a
+//! whole `n`, and V_th = (k + ½)·q sits half-way between two of them: **no current of any
+//! input can lie closer than q/2 to V_th**. The fit trains latent weights through the
+//! rounding (the straight-through estimator: the loss is that of the rounded weights, its
+//! gradient is applied to the latent ones) so that the rounded layer keeps the decisions.
 
 use crate::actor::SpikingActor;
 use nn::{Adam, Dense};
@@ -34,6 +43,16 @@ pub struct MarginFit {
     pub lr: f32,
     /// Weight of `mean((W − W₀)²)`, which keeps `fc2` near the original (0 = off).
     pub anchor: f32,
+    /// `k > 0` puts the weights on multiples of `V_th / (k + ½)`, so that no current of any
+    /// input lies within `V_th / (2k + 1)` of V_th (see the module docs); 0 = off.
+    pub quantize: u32,
+}
+
+/// Rounds every weight to the nearest multiple of `q`.
+pub fn round_to_grid(weights: &[f32], q: f32, out: &mut [f32]) {
+    for (o, &w) in out.iter_mut().zip(weights) {
+        *o = (w / q).round() * q;
+    }
 }
 
 impl Default for MarginFit {
@@ -43,12 +62,18 @@ impl Default for MarginFit {
             steps: 600,
             lr: 1e-3,
             anchor: 0.0,
+            quantize: 0,
         }
     }
 }
 
 impl MarginFit {
-    /// Checks the ranges: `margin` in (0, 1), `lr` finite and > 0, `anchor` finite and ≥ 0.
+    /// The weight grid's step `V_th / (k + ½)` for `quantize = k`, or `None` when off.
+    pub fn quantum(&self, v_th: f32) -> Option<f32> {
+        (self.quantize > 0).then(|| v_th / (self.quantize as f32 + 0.5))
+    }
+
+    /// Checks the ranges: `margin` in (0, 1), `lr` finite and > 0, `anchor` finite and ≥ 0, `quantize` at most [`MAX_QUANTIZE`].
     ///
     /// # Errors
     /// [`MarginError::Setting`] naming the first setting out of range.
@@ -72,9 +97,22 @@ impl MarginFit {
                 format!("must be a finite number ≥ 0 (got {})", self.anchor),
             ));
         }
+        if self.quantize > MAX_QUANTIZE {
+            return Err(MarginError::Setting(
+                "quantize",
+                format!(
+                    "must lie in 0..={MAX_QUANTIZE} (0 = off; got {})",
+                    self.quantize
+                ),
+            ));
+        }
         Ok(())
     }
 }
+
+/// The finest weight grid [`MarginFit::quantize`] allows, `q ≈ V_th / 1000`: its half-step
+/// stays far above the f32 rounding of a sum of 128 weights.
+pub const MAX_QUANTIZE: u32 = 1_000;
 
 /// Why a fit cannot run.
 #[derive(Debug, Clone, PartialEq)]
@@ -222,8 +260,9 @@ pub fn near_threshold(fc2: &Dense, s1: &[f32], n: usize, v_th: f32, edges: &[f32
 
 /// Moves the Actor's `fc2` so that layer 2 keeps its decisions on the states behind `s1`
 /// (`[n, h1]` layer-1 spikes, from [`layer1_spikes`]) with every current at least
-/// `fit.margin · V_th` from V_th where it can (see the module docs). `progress(step, loss)`
-/// is called every tenth step.
+/// `fit.margin · V_th` from V_th where it can (see the module docs). With `fit.quantize > 0`
+/// the fitted weights end on the grid, so no current of any input lies within half a step
+/// of V_th. `progress(step, loss)` is called every tenth step.
 ///
 /// # Errors
 /// [`MarginError`] for an Actor with T > 1, for `n = 0` or an `s1` of the wrong length, and
@@ -257,10 +296,20 @@ pub fn fit_layer2(
     let band = fit.margin * v_th;
     let inv_n = 1.0 / n as f32;
     let mut adam = Adam::new([&actor.fc2.weight], fit.lr);
+    // With a grid, the forward pass (and so the loss) is that of the rounded weights; the
+    // latent weights in `actor.fc2` take the gradient (straight-through).
+    let quantum = fit.quantum(v_th);
+    let mut rounded = actor.fc2.clone();
     let mut u = vec![0.0; n * h2];
     let mut loss = Vec::new();
     for step in 0..=fit.steps {
-        actor.fc2.forward(s1, n, &mut u);
+        match quantum {
+            Some(q) => {
+                round_to_grid(&actor.fc2.weight.value, q, &mut rounded.weight.value);
+                rounded.forward(s1, n, &mut u);
+            }
+            None => actor.fc2.forward(s1, n, &mut u),
+        }
         // u becomes ∂L/∂u in place: −2·y·r/n with r the hinge; the loss is summed alongside.
         let mut total = 0.0f64;
         for (g, &y) in u.iter_mut().zip(&reference) {
@@ -302,6 +351,10 @@ pub fn fit_layer2(
         if cfg.constrained {
             actor.fc2.weight.project_nonnegative();
         }
+    }
+    if let Some(q) = quantum {
+        let latent = actor.fc2.weight.value.clone();
+        round_to_grid(&latent, q, &mut actor.fc2.weight.value);
     }
     let after = band_stats(&actor.fc2, s1, n, &reference, v_th, fit.margin);
     Ok(FitReport {

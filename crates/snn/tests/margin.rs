@@ -5,7 +5,8 @@ use nn::Dense;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use snn::margin::{
-    MarginError, MarginFit, band_stats, fit_layer2, layer1_spikes, layer2_decisions, near_threshold,
+    MarginError, MarginFit, band_stats, fit_layer2, layer1_spikes, layer2_decisions,
+    near_threshold, round_to_grid,
 };
 use snn::{ActorConfig, OBS_DIM, SpikingActor};
 
@@ -56,6 +57,7 @@ fn first_step_matches_hand_computation() {
         steps: 1,
         lr: 0.01,
         anchor: 0.0,
+        quantize: 0,
     };
     let report = fit_layer2(&mut actor, &S1, 3, &fit, |_, _| {}).unwrap();
     let w = &actor.fc2.weight.value;
@@ -81,6 +83,7 @@ fn converged_fit_clears_the_band_by_hand() {
         steps: 400,
         lr: 0.01,
         anchor: 0.0,
+        quantize: 0,
     };
     let report = fit_layer2(&mut actor, &S1, 3, &fit, |_, _| {}).unwrap();
     assert_eq!(report.before.in_band, 1);
@@ -129,6 +132,7 @@ fn fit_keeps_decisions_and_clears_the_inner_band_on_unseen_states() {
         steps: 300,
         lr: 1e-4,
         anchor: 0.0,
+        quantize: 0,
     };
     let report = fit_layer2(&mut actor, &s1, n, &fit, |_, _| {}).unwrap();
     let (fit_after, new_after) = (near(&actor, &s1, n), near(&actor, &s1_new, m));
@@ -188,6 +192,13 @@ fn bad_settings_and_multi_step_actors_are_errors() {
             },
             "anchor",
         ),
+        (
+            MarginFit {
+                quantize: 1_001,
+                ..MarginFit::default()
+            },
+            "quantize",
+        ),
     ] {
         match fit_layer2(&mut actor, &S1, 3, &fit, |_, _| {}) {
             Err(MarginError::Setting(f, _)) => assert_eq!(f, field),
@@ -208,5 +219,74 @@ fn bad_settings_and_multi_step_actors_are_errors() {
     assert_eq!(
         layer1_spikes(&two_steps, &[0.5; OBS_DIM], 1),
         Err(MarginError::NotOneStep(2))
+    );
+}
+
+/// `quantize = 1`: q = V_th / 1.5 = 2/3. With no Adam step the fit only rounds, [0.6, 0.5]
+/// → [2/3, 2/3], and the three states' currents 2/3, 2/3, 4/3 keep their decisions, each
+/// q/2 = 1/3 from V_th — as does every other input (0, 2/3, 4/3 are all there are).
+#[test]
+fn a_grid_of_one_step_rounds_by_hand() {
+    let mut actor = one_neuron();
+    let fit = MarginFit {
+        margin: 0.2,
+        steps: 0,
+        lr: 0.01,
+        anchor: 0.0,
+        quantize: 1,
+    };
+    assert_eq!(fit.quantum(1.0), Some(2.0 / 3.0));
+    let report = fit_layer2(&mut actor, &S1, 3, &fit, |_, _| {}).unwrap();
+    let w = &actor.fc2.weight.value;
+    assert!(w.iter().all(|w| (w - 2.0 / 3.0).abs() < 1e-6), "{w:?}");
+    assert_eq!((report.after.flipped, report.after.in_band), (0, 0));
+}
+
+/// A random constrained Actor fitted with `quantize = 33` (q = V_th/33.5): its weights are
+/// whole multiples of q, no current of 2,000 random binary layer-1 patterns (inputs no state
+/// produced) lies within q/2 of V_th, and training through the rounding flips at least a fifth
+/// fewer decisions than rounding the original weights does (measured: 11,332 against 15,584
+/// of 256,000).
+#[test]
+fn a_grid_keeps_every_input_clear_of_the_threshold() {
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    let mut actor = SpikingActor::with_seed(ActorConfig::default(), 13);
+    let n = 2000;
+    let obs: Vec<f32> = (0..n * OBS_DIM)
+        .map(|_| rng.random_range(0.2..6.0f32))
+        .collect();
+    actor.calibrate_firing(&obs, n, 0.5);
+    let s1 = layer1_spikes(&actor, &obs, n).unwrap();
+    let v_th = actor.config.v_th;
+    let fit = MarginFit {
+        margin: 0.03,
+        steps: 300,
+        lr: 1e-3,
+        anchor: 0.0,
+        quantize: 33,
+    };
+    let q = fit.quantum(v_th).unwrap();
+    let reference = layer2_decisions(&actor.fc2, &s1, n, v_th);
+    let mut naive = actor.fc2.clone();
+    round_to_grid(&actor.fc2.weight.value, q, &mut naive.weight.value);
+    let naive_flips = band_stats(&naive, &s1, n, &reference, v_th, 0.0).flipped;
+    let report = fit_layer2(&mut actor, &s1, n, &fit, |_, _| {}).unwrap();
+    for &w in &actor.fc2.weight.value {
+        let k = w / q;
+        assert!(
+            w >= 0.0 && (k - k.round()).abs() < 1e-4,
+            "{w} is not on the grid"
+        );
+    }
+    let h1 = actor.config.h1;
+    let patterns: Vec<f32> = (0..n * h1)
+        .map(|_| f32::from(u8::from(rng.random_bool(0.5))))
+        .collect();
+    let clear = near_threshold(&actor.fc2, &patterns, n, v_th, &[0.5 * q - 1e-4])[0];
+    assert_eq!(clear, 0, "currents within q/2 of V_th");
+    assert!(
+        report.after.flipped * 5 < naive_flips * 4,
+        "fitted {} against rounded {naive_flips}",
+        report.after.flipped
     );
 }

@@ -11,7 +11,8 @@ pub struct MarginFitArgs {
     #[arg(long, default_value = "models/spiking-td3-default.safetensors")]
     model: PathBuf,
     /// Settings (TOML: seed, episodes, heldout_episodes, action_noise, margin, steps, lr,
-    /// anchor, [[mix]]); the built-in defaults when omitted.
+    /// anchor, quantize, [[mix]]); the built-in defaults when omitted. `quantize = k` puts fc2
+    /// on multiples of V_th / (k + ½), so no current of any input lies within half a step.
     #[arg(long)]
     config: Option<PathBuf>,
     /// Replaces the config's `seed`.
