@@ -155,3 +155,23 @@ fn a_grid_fit_puts_every_weight_on_the_grid() {
         assert!(w >= 0.0 && (k - k.round()).abs() < 1e-4, "{w}");
     }
 }
+
+/// The shipped hardware-aware model is the bundled model with only layer 2 refitted on
+/// `configs/hw-grid.toml`'s grid: the same `fc1` and `fc3`, every `fc2` weight a whole
+/// multiple of V_th / 33.5 and ≥ 0, hence no current of any input within 1.49% of V_th.
+#[test]
+fn the_shipped_hw_model_is_the_bundled_one_with_layer_2_on_the_grid() {
+    let root = Path::new(common::ROOT);
+    let hw = SpikingActor::load(&root.join("models/spiking-td3-hw.safetensors")).unwrap();
+    let base = SpikingActor::load(&root.join("models/spiking-td3-default.safetensors")).unwrap();
+    assert_eq!(hw.config.steps, 1);
+    assert_eq!(hw.fc1.weight.value, base.fc1.weight.value);
+    assert_eq!(hw.fc3.weight.value, base.fc3.weight.value);
+    let q = f64::from(hw.config.v_th) / 33.5;
+    for &w in &hw.fc2.weight.value {
+        let k = f64::from(w) / q;
+        assert!(w >= 0.0 && (k - k.round()).abs() < 1e-4, "{w}");
+    }
+    let cfg = std::fs::read_to_string(root.join("configs/hw-grid.toml")).unwrap();
+    assert!(cfg.contains("quantize = 33"), "configs/hw-grid.toml");
+}
