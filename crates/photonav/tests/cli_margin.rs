@@ -18,6 +18,20 @@ fn config(dir: &Path, text: &str) -> String {
     path.to_str().unwrap().to_string()
 }
 
+/// `photonav margin-fit --json` of the bundled model with the config file `cfg` into `out`.
+fn fit_bundled(cfg: &str, out: &Path) -> std::process::Output {
+    photonav(&[
+        "margin-fit",
+        "--model",
+        "models/spiking-td3-default.safetensors",
+        "--config",
+        cfg,
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+    ])
+}
+
 #[test]
 fn bad_settings_name_file_and_key_and_write_nothing() {
     let dir = tempfile::tempdir().unwrap();
@@ -56,17 +70,7 @@ fn a_small_fit_writes_a_loadable_actor_with_fewer_currents_near_threshold() {
         "episodes = 3\nheldout_episodes = 1\nsteps = 100\nlr = 1e-3\nmargin = 0.05\n\
          [[mix]]\nscenario = \"scenarios/arena.toml\"\nweight = 1.0\n",
     );
-    let args = [
-        "margin-fit",
-        "--model",
-        "models/spiking-td3-default.safetensors",
-        "--config",
-        &cfg,
-        "--out",
-        out.to_str().unwrap(),
-        "--json",
-    ];
-    let o = photonav(&args);
+    let o = fit_bundled(&cfg, &out);
     assert!(o.status.success(), "{}", stderr(&o));
     let summary: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     let fit = &summary["fit"];
@@ -94,7 +98,7 @@ fn a_small_fit_writes_a_loadable_actor_with_fewer_currents_near_threshold() {
     assert!(out.join("config.toml").exists() && out.join("fit.json").exists());
 
     // A second fit into the same folder would replace the model: an error.
-    let again = photonav(&args);
+    let again = fit_bundled(&cfg, &out);
     assert!(!again.status.success());
     assert!(
         stderr(&again).contains("model.safetensors exists"),
@@ -114,16 +118,7 @@ fn a_grid_fit_puts_every_weight_on_the_grid() {
         "episodes = 2\nheldout_episodes = 1\nsteps = 20\nlr = 1e-4\nmargin = 0.03\nquantize = 33\n\
          [[mix]]\nscenario = \"scenarios/arena.toml\"\nweight = 1.0\n",
     );
-    let o = photonav(&[
-        "margin-fit",
-        "--model",
-        "models/spiking-td3-default.safetensors",
-        "--config",
-        &cfg,
-        "--out",
-        out.to_str().unwrap(),
-        "--json",
-    ]);
+    let o = fit_bundled(&cfg, &out);
     assert!(o.status.success(), "{}", stderr(&o));
     let summary: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     let q = 1.0 / 33.5;
