@@ -73,7 +73,8 @@ impl MarginFit {
         (self.quantize > 0).then(|| v_th / (self.quantize as f32 + 0.5))
     }
 
-    /// Checks the ranges: `margin` in (0, 1), `lr` finite and > 0, `anchor` finite and ≥ 0, `quantize` at most [`MAX_QUANTIZE`].
+    /// Checks the ranges: `margin` in (0, 1), `lr` finite and > 0, `anchor` finite and ≥ 0,
+    /// `quantize` at most [`MAX_QUANTIZE`].
     ///
     /// # Errors
     /// [`MarginError::Setting`] naming the first setting out of range.
