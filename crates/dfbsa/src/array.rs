@@ -570,11 +570,17 @@ fn run_amplitudes_on_lanes(
         })
         .collect();
     let opts = channel_options(cfg, Record::None);
-    let results = simulate_lanes(jobs, &opts, |i, st| {
-        if let Some(s) = scopes[i].as_mut() {
-            s.observe(st, &cfg.noise, setups[i].t0, &setups[i].train);
-        }
-    })?;
+    // Without a scope nothing watches the steps: a closure that does nothing lets the
+    // compiler drop the step records it would be handed.
+    let results = if scopes.iter().all(Option::is_none) {
+        simulate_lanes(jobs, &opts, |_, _| {})?
+    } else {
+        simulate_lanes(jobs, &opts, |i, st| {
+            if let Some(s) = scopes[i].as_mut() {
+                s.observe(st, &cfg.noise, setups[i].t0, &setups[i].train);
+            }
+        })?
+    };
     Ok(results
         .into_iter()
         .zip(scopes)

@@ -51,7 +51,7 @@ pub enum Piece {
 
 impl Piece {
     /// S_ext at `t` inside the piece (the same value `drive.s_ext(t)` gives).
-    #[inline]
+    #[inline(always)]
     pub fn s_ext<D: Drive + ?Sized>(&self, drive: &D, t: f64) -> f64 {
         match *self {
             Piece::Constant(v) => v,
@@ -107,7 +107,7 @@ impl PulseShape {
     }
 
     /// Unit-amplitude envelope at time `dt` after the start of a pulse of `width`.
-    #[inline]
+    #[inline(always)]
     pub fn envelope(&self, dt: f64, width: f64) -> f64 {
         match self {
             PulseShape::Rectangular => {

@@ -118,6 +118,10 @@ pub fn simulate_lanes<D: Drive + ?Sized>(
 
 /// Brings lane `l` to its next attempted step and loads it into the batch; a lane whose
 /// run is over hands in its result and takes the next job, or stays empty.
+// This and the lane's per-step methods are forced inline into the lane loop: the scalar
+// bookkeeping is about half the run time, and inlined it took 1.2x less (measured with
+// `photonav bench`'s laser workload, same results to the bit).
+#[inline(always)]
 fn advance<'a, D: Drive + ?Sized>(
     slot: &mut Option<Lane<'a, D>>,
     l: usize,
@@ -230,6 +234,7 @@ impl<'a, D: Drive + ?Sized> Lane<'a, D> {
         false
     }
 
+    #[inline(always)]
     fn observe(&mut self, info: &StepInfo, on_step: &mut impl FnMut(usize, &StepInfo)) {
         if let Some(s) = self.detector.push(info.t, info.y.s, info.s_ext) {
             self.spikes.push(s);
@@ -239,6 +244,7 @@ impl<'a, D: Drive + ?Sized> Lane<'a, D> {
 
     /// Advances through segment ends and quiet stretches to the next attempted step;
     /// true when there is one, false when the run is over.
+    #[inline(always)]
     fn prepare(
         &mut self,
         tol: &Tolerances,
@@ -269,8 +275,8 @@ impl<'a, D: Drive + ?Sized> Lane<'a, D> {
             }
             let limit = self.seg_end.min(self.brk);
             if let (Some(q), Some((_, Some(lin)))) = (&tol.quiet, &self.linear)
-                && limit - self.t > 2.0 * self.h
                 && self.quiet_to >= limit
+                && limit - self.t > 2.0 * self.h
                 && (lin.is_quiet(&self.y, q)
                     || q.settle_at_end.is_some_and(|m| {
                         limit >= self.seg_end && lin.is_settling(&self.model, &self.y, q, m)
@@ -302,6 +308,7 @@ impl<'a, D: Drive + ?Sized> Lane<'a, D> {
     }
 
     /// Puts the attempted step's inputs into lane `l` of the batch.
+    #[inline(always)]
     fn load(&self, b: &mut Batch, l: usize) {
         let (h, _, _) = self.step;
         let drive = self.job.drive;
@@ -318,6 +325,7 @@ impl<'a, D: Drive + ?Sized> Lane<'a, D> {
     }
 
     /// Accepts or rejects the attempted step from the batch's lane `l`.
+    #[inline(always)]
     fn complete(
         &mut self,
         b: &Batch,
