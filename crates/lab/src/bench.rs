@@ -8,8 +8,9 @@
 use anyhow::{Context, Result, bail};
 use serde::Serialize;
 use std::collections::BTreeMap;
+use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::process::{Command, Output, Stdio};
 
 /// The machine a benchmark ran on.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -200,10 +201,14 @@ pub fn parse_key_values(text: &str) -> BTreeMap<String, f64> {
         .collect()
 }
 
-/// scipy LSODA on the Yamada model, 128 lasers × 100 samples of 5 ns, channel-samples/s:
-/// the figure of `../shared/baselines/README.md` (2026-12-12, idle 2-core machine), used
-/// because the baselines hold no LSODA script to run.
-pub const LSODA_README_CHANNEL_SAMPLES_PER_S: f64 = 158.0;
+/// The LSODA reference of the laser workload: `scripts/baselines/lsoda_array.py`, built into
+/// the binary (the shared baselines hold no LSODA script) and fed to the venv's Python on
+/// stdin, so `--compare` runs it from any folder.
+pub const LSODA_SCRIPT: &str = include_str!("../../../scripts/baselines/lsoda_array.py");
+
+/// Lasers of the workload the LSODA reference runs (of 128; its figure is per channel-sample,
+/// and 16 keep it to a few seconds).
+pub const LSODA_CHANNELS: usize = 16;
 
 /// The Python baselines' figures from one session.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -212,10 +217,8 @@ pub struct Baselines {
     pub torch: BTreeMap<String, f64>,
     /// `np_nav_env.py` output (`steps_per_s`, ...).
     pub numpy: BTreeMap<String, f64>,
-    /// LSODA channel-samples/s.
-    pub lsoda_channel_samples_per_s: f64,
-    /// Where the LSODA figure comes from.
-    pub lsoda_source: String,
+    /// `lsoda_array.py` output (`channel_samples_per_s`, `spikes`, ...).
+    pub lsoda: BTreeMap<String, f64>,
 }
 
 /// The venv's Python from `BENCHVENV` (its value passed in), with a clear error when unset
@@ -244,10 +247,40 @@ fn run_script(python: &Path, script: &Path, args: &[&str]) -> Result<BTreeMap<St
         .args(args)
         .output()
         .with_context(|| format!("cannot run {} {}", python.display(), script.display()))?;
+    script_output(&script.display().to_string(), &out)
+}
+
+/// Runs a script's `text` with `python -` (the script on stdin) and parses its output.
+fn run_script_text(
+    python: &Path,
+    name: &str,
+    text: &str,
+    args: &[&str],
+) -> Result<BTreeMap<String, f64>> {
+    let mut child = Command::new(python)
+        .arg("-")
+        .args(args)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .with_context(|| format!("cannot run {} ({name})", python.display()))?;
+    child
+        .stdin
+        .take()
+        .expect("stdin is piped")
+        .write_all(text.as_bytes())
+        .with_context(|| format!("cannot send {name} to {}", python.display()))?;
+    let out = child
+        .wait_with_output()
+        .with_context(|| format!("{name} did not finish"))?;
+    script_output(name, &out)
+}
+
+fn script_output(name: &str, out: &Output) -> Result<BTreeMap<String, f64>> {
     if !out.status.success() {
         bail!(
-            "{} failed ({}): {}",
-            script.display(),
+            "{name} failed ({}): {}",
             out.status,
             String::from_utf8_lossy(&out.stderr).trim()
         );
@@ -255,8 +288,9 @@ fn run_script(python: &Path, script: &Path, args: &[&str]) -> Result<BTreeMap<St
     Ok(parse_key_values(&String::from_utf8_lossy(&out.stdout)))
 }
 
-/// Runs the baselines of `dir` with `python`: `torch_td3_update.py --batch 256,64` and
-/// `np_nav_env.py --steps 20000`. Checks that the keys the ratios need are there.
+/// Runs the baselines of `dir` with `python`: `torch_td3_update.py --batch 256,64`,
+/// `np_nav_env.py --steps 20000` and [`LSODA_SCRIPT`] on [`LSODA_CHANNELS`] lasers. Checks
+/// that the keys the ratios need are there.
 pub fn run_baselines(python: &Path, dir: &Path) -> Result<Baselines> {
     let script = |name: &str| -> Result<PathBuf> {
         let p = dir.join(name);
@@ -271,24 +305,28 @@ pub fn run_baselines(python: &Path, dir: &Path) -> Result<Baselines> {
     let (torch_py, numpy_py) = (script("torch_td3_update.py")?, script("np_nav_env.py")?);
     let torch = run_script(python, &torch_py, &["--batch", "256,64"])?;
     let numpy = run_script(python, &numpy_py, &["--steps", "20000"])?;
+    let lsoda_name = "scripts/baselines/lsoda_array.py";
+    let channels = LSODA_CHANNELS.to_string();
+    let lsoda = run_script_text(python, lsoda_name, LSODA_SCRIPT, &["--channels", &channels])?;
+    let (torch_name, numpy_name) = (
+        torch_py.display().to_string(),
+        numpy_py.display().to_string(),
+    );
     for (map, key, file) in [
-        (&torch, "batch64_updates_per_s", &torch_py),
-        (&torch, "batch256_updates_per_s", &torch_py),
-        (&torch, "actor_infer_batch1_T1_us_median", &torch_py),
-        (&numpy, "steps_per_s", &numpy_py),
+        (&torch, "batch64_updates_per_s", &torch_name),
+        (&torch, "batch256_updates_per_s", &torch_name),
+        (&torch, "actor_infer_batch1_T1_us_median", &torch_name),
+        (&numpy, "steps_per_s", &numpy_name),
+        (&lsoda, "channel_samples_per_s", &lsoda_name.to_string()),
     ] {
         if !map.contains_key(key) {
-            bail!(
-                "{}: its output has no `{key}: <number>` line",
-                file.display()
-            );
+            bail!("{file}: its output has no `{key}: <number>` line");
         }
     }
     Ok(Baselines {
         torch,
         numpy,
-        lsoda_channel_samples_per_s: LSODA_README_CHANNEL_SAMPLES_PER_S,
-        lsoda_source: format!("{}/README.md (no LSODA script to run)", dir.display()),
+        lsoda,
     })
 }
 
@@ -379,13 +417,18 @@ pub fn ratios(m: &Measured, b: &Baselines) -> Vec<Ratio> {
         "NumPy env, 1 thread",
     ));
     let ours = get("laser_channel_samples_per_s");
+    let theirs = b
+        .lsoda
+        .get("channel_samples_per_s")
+        .copied()
+        .unwrap_or(f64::NAN);
     out.push(ratio(
         "laser channel-samples/s",
         ours,
-        b.lsoda_channel_samples_per_s,
-        ours / b.lsoda_channel_samples_per_s,
+        theirs,
+        ours / theirs,
         1000.0,
-        &format!("scipy LSODA, figure from {}", b.lsoda_source),
+        "scipy LSODA at photonav's tolerances, every core",
     ));
     out
 }
@@ -498,8 +541,7 @@ mod tests {
         let b = Baselines {
             torch: parse_key_values(TORCH_OUT),
             numpy: parse_key_values("steps_per_s: 2000\n"),
-            lsoda_channel_samples_per_s: 158.0,
-            lsoda_source: "README".into(),
+            lsoda: parse_key_values("spikes: 809\nchannel_samples_per_s: 158\n"),
         };
         let r = ratios(&m, &b);
         let got: Vec<(f64, bool)> = r
@@ -537,5 +579,30 @@ mod tests {
             e.contains("torch_td3_update.py") && e.contains("--baselines"),
             "{e}"
         );
+    }
+
+    /// The LSODA reference integrates the same workload: on the first 20 samples of two
+    /// lasers it counts the spikes the array counts. Needs the baselines' venv:
+    /// `BENCHVENV=~/benchvenv cargo test -p lab --lib -- --ignored lsoda`.
+    #[test]
+    #[ignore]
+    fn lsoda_reference_counts_the_array_spikes() {
+        use dfbsa::array::standard_workload;
+        use dfbsa::{ArrayConfig, DeviceParams, LaserArray, Record};
+        let python = venv_python(std::env::var("BENCHVENV").ok().as_deref()).unwrap();
+        let out = run_script_text(
+            &python,
+            "lsoda_array.py",
+            LSODA_SCRIPT,
+            &["--channels", "2", "--samples", "20"],
+        )
+        .unwrap();
+        let array = LaserArray::new(&DeviceParams::default(), ArrayConfig::default()).unwrap();
+        let run = array
+            .run(&standard_workload(128, 20, 1.0), Record::None)
+            .unwrap();
+        let ours: u32 = run.spikes.iter().map(|row| row[0] + row[1]).sum();
+        assert!(ours > 5, "{ours}");
+        assert_eq!(out["spikes"], f64::from(ours), "{out:?}");
     }
 }

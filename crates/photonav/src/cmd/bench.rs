@@ -16,7 +16,8 @@ pub struct BenchArgs {
     /// Also run the Python baselines (venv in env var BENCHVENV) and print the ratios.
     #[arg(long)]
     pub compare: bool,
-    /// Folder of the Python baselines (torch_td3_update.py, np_nav_env.py).
+    /// Folder of the Python baselines (torch_td3_update.py, np_nav_env.py); the LSODA
+    /// reference (scripts/baselines/lsoda_array.py) is built into the binary.
     #[arg(long, default_value = "../shared/baselines")]
     pub baselines: PathBuf,
 }
