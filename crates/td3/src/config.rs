@@ -27,6 +27,14 @@ pub enum ConfigError {
         /// What is wrong and what is allowed.
         msg: String,
     },
+    /// A field contradicts another one.
+    #[error("config field `{field}`: {msg}")]
+    Invalid {
+        /// Field name.
+        field: &'static str,
+        /// What is wrong and what is allowed.
+        msg: String,
+    },
     /// A field is out of range.
     #[error("config field `{field}` = {value}: {allowed}")]
     Range {
@@ -275,6 +283,11 @@ pub struct TrainConfig {
     /// always run in `scenario`.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub mix: Vec<MixEntry>,
+    /// With `[[mix]]`: training episodes stay in `scenario` until this many environment
+    /// steps, and come from the mix after (the worlds added once the arena is learnt).
+    /// Unset: the mix from the first episode.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mix_from_step: Option<u64>,
 }
 
 impl Default for TrainConfig {
@@ -333,6 +346,7 @@ impl Default for TrainConfig {
             progress_reward: 0.0,
             train_lidar_noise: None,
             mix: Vec::new(),
+            mix_from_step: None,
         }
     }
 }
@@ -566,7 +580,21 @@ impl TrainConfig {
     }
 
     fn validate_mix(&self) -> Result<(), ConfigError> {
-        validate_mix(&self.mix)
+        validate_mix(&self.mix)?;
+        match self.mix_from_step {
+            Some(_) if self.mix.is_empty() => Err(ConfigError::Invalid {
+                field: "mix_from_step",
+                msg: "needs `[[mix]]` entries to switch to".into(),
+            }),
+            Some(n) if n >= self.total_steps => Err(ConfigError::Invalid {
+                field: "mix_from_step",
+                msg: format!(
+                    "{n} is not below total_steps ({}): the mix would never start",
+                    self.total_steps
+                ),
+            }),
+            _ => Ok(()),
+        }
     }
 
     /// Sizes against the workspace limits (`limits` crate) and the replay buffer against
@@ -726,7 +754,15 @@ mod tests {
         assert_eq!(
             read("nstep3-preact-mix.toml"),
             TrainConfig {
+                mix: mix.mix.clone(),
+                ..preact.clone()
+            }
+        );
+        assert_eq!(
+            read("nstep3-preact-latemix.toml"),
+            TrainConfig {
                 mix: mix.mix,
+                mix_from_step: Some(100_000),
                 ..preact.clone()
             }
         );
@@ -773,6 +809,23 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("lidar_clip") && e.contains("≥ 0"), "{e}");
+    }
+
+    #[test]
+    fn mix_from_step_needs_a_mix_and_a_step_inside_the_run() {
+        let ok = TrainConfig::from_toml_str(
+            "total_steps = 1000\nmix_from_step = 400\n[[mix]]\nkind = \"clutter\"\n",
+        )
+        .unwrap();
+        assert_eq!(ok.mix_from_step, Some(400));
+        let bad = |t: &str| TrainConfig::from_toml_str(t).unwrap_err().to_string();
+        let e = bad("mix_from_step = 400\n");
+        assert!(e.contains("mix_from_step") && e.contains("[[mix]]"), "{e}");
+        let e = bad("total_steps = 1000\nmix_from_step = 1000\n[[mix]]\nkind = \"rooms\"\n");
+        assert!(
+            e.contains("mix_from_step") && e.contains("total_steps (1000)"),
+            "{e}"
+        );
     }
 
     #[test]

@@ -278,12 +278,12 @@ impl Trainer {
         );
         let mut mix_episodes = vec![0u64; cfg.mix.len()];
         let env = match &mut mix {
-            Some(m) => {
+            Some(m) if cfg.mix_from_step.is_none_or(|n| n == 0) => {
                 let ep = m.next_episode(curriculum.radius())?;
                 mix_episodes[ep.entry] += 1;
                 ep.env
             }
-            None => {
+            _ => {
                 let mut train_scenario = scenario.clone();
                 if let Some(n) = cfg.train_lidar_noise {
                     train_scenario.spec.lidar.noise_std = n;
@@ -344,17 +344,18 @@ impl Trainer {
         &self.env
     }
 
-    /// Starts the next training episode: a world drawn from the mix, or a reset of the one
-    /// scenario, with the curriculum's goal radius.
+    /// Starts the next training episode: a world drawn from the mix (once `mix_from_step`
+    /// is reached), or a reset of the one scenario, with the curriculum's goal radius.
     fn next_episode(&mut self) -> Result<(), TrainError> {
         let radius = self.curriculum.radius();
+        let mix_on = self.cfg.mix_from_step.is_none_or(|n| self.step >= n);
         match &mut self.mix {
-            Some(m) => {
+            Some(m) if mix_on => {
                 let ep = m.next_episode(radius)?;
                 self.mix_episodes[ep.entry] += 1;
                 self.env = ep.env;
             }
-            None => {
+            _ => {
                 self.env.set_goal_radius(radius);
                 self.env.reset()?;
             }

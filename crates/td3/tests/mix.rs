@@ -1,5 +1,6 @@
 //! Training over a `[[mix]]` of worlds: episodes come from the entries by weight, the same
-//! seed gives the same episodes, and a bad entry is an error naming it.
+//! seed gives the same episodes, `mix_from_step` holds the mix back until that step, and a
+//! bad entry is an error naming it.
 
 use navsim::Scenario;
 use td3::{MixEntry, MixKind, TrainConfig, Trainer};
@@ -67,6 +68,29 @@ fn episodes_follow_the_weights_and_the_seed() {
         "same seed, same episodes"
     );
     assert_ne!(run(5).1, trace, "another seed, other episodes");
+}
+
+#[test]
+fn with_mix_from_step_the_mix_starts_there() {
+    let cfg = TrainConfig {
+        mix_from_step: Some(3_000),
+        ..small(vec![entry(MixKind::Clutter, 1.0)], 2)
+    };
+    let mut t = Trainer::new(cfg, arena()).unwrap();
+    let arena_obstacles = t.env().world().shapes().len();
+    while t.env_steps() < 3_000 {
+        t.step().unwrap();
+        assert_eq!(t.mix_episodes(), &[0], "step {}", t.env_steps());
+    }
+    // The episode in progress at step 3,000 ends in the arena; the next one is a clutter world.
+    while t.mix_episodes()[0] == 0 {
+        t.step().unwrap();
+        assert!(
+            t.env_steps() < 3_000 + 2_000,
+            "no mix episode after the switch"
+        );
+    }
+    assert_ne!(t.env().world().shapes().len(), arena_obstacles);
 }
 
 #[test]
