@@ -110,6 +110,8 @@ def main():
     p.add_argument("--rtol", type=float, default=5e-4, help="LSODA rtol (photonav's default)")
     p.add_argument("--procs", type=int, default=os.cpu_count(), help="parallel processes")
     a = p.parse_args()
+    if not (1 <= a.channels <= 128 and 1 <= a.samples <= 100_000 and a.procs >= 1):
+        p.error("--channels must lie in 1..128, --samples in 1..100000, --procs >= 1")
     atol = np.array([1e20, 1e20, 1.0])
     jobs = [(c, a.samples, a.k, a.period, a.width, a.rtol, atol) for c in range(a.channels)]
     t = time.perf_counter()

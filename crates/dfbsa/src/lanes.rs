@@ -119,7 +119,7 @@ pub fn simulate_lanes<D: Drive + ?Sized>(
 /// Brings lane `l` to its next attempted step and loads it into the batch; a lane whose
 /// run is over hands in its result and takes the next job, or stays empty.
 // This and the lane's per-step methods are forced inline into the lane loop: the scalar
-// bookkeeping is about half the run time, and inlined it took 1.2x less (measured with
+// bookkeeping is about half the run time, and inlined it runs 1.2x faster (measured with
 // `photonav bench`'s laser workload, same results to the bit).
 #[inline(always)]
 fn advance<'a, D: Drive + ?Sized>(
