@@ -308,19 +308,18 @@ pub fn run_baselines(python: &Path, dir: &Path) -> Result<Baselines> {
     let lsoda_name = "scripts/baselines/lsoda_array.py";
     let channels = LSODA_CHANNELS.to_string();
     let lsoda = run_script_text(python, lsoda_name, LSODA_SCRIPT, &["--channels", &channels])?;
-    let (torch_name, numpy_name) = (
-        torch_py.display().to_string(),
-        numpy_py.display().to_string(),
-    );
     for (map, key, file) in [
-        (&torch, "batch64_updates_per_s", &torch_name),
-        (&torch, "batch256_updates_per_s", &torch_name),
-        (&torch, "actor_infer_batch1_T1_us_median", &torch_name),
-        (&numpy, "steps_per_s", &numpy_name),
-        (&lsoda, "channel_samples_per_s", &lsoda_name.to_string()),
+        (&torch, "batch64_updates_per_s", torch_py.as_path()),
+        (&torch, "batch256_updates_per_s", &torch_py),
+        (&torch, "actor_infer_batch1_T1_us_median", &torch_py),
+        (&numpy, "steps_per_s", &numpy_py),
+        (&lsoda, "channel_samples_per_s", Path::new(lsoda_name)),
     ] {
         if !map.contains_key(key) {
-            bail!("{file}: its output has no `{key}: <number>` line");
+            bail!(
+                "{}: its output has no `{key}: <number>` line",
+                file.display()
+            );
         }
     }
     Ok(Baselines {
