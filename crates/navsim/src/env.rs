@@ -295,7 +295,12 @@ impl Env {
 
         let robot = &self.scenario.spec.robot;
         let dist = self.obs[self.lidar.sectors];
-        let min_reading = self.readings.iter().copied().fold(f64::INFINITY, f64::min);
+        // The sectors hold every ray (rays is a multiple of sectors), so their minima have
+        // the same minimum as the readings, in a ninth of the work.
+        let min_reading = self.obs[..self.lidar.sectors]
+            .iter()
+            .copied()
+            .fold(f64::INFINITY, f64::min);
         let reached = dist < robot.goal_tolerance;
         let collided = !reached
             && (min_reading < robot.collision_distance

@@ -170,6 +170,11 @@ impl Rect {
         outside + qx.max(qy).min(0.0)
     }
 
+    /// Cosine and sine of `angle`, as `to_local` and `dir_to_local` use them.
+    pub(crate) fn cos_sin(&self) -> (f64, f64) {
+        (self.cos, self.sin)
+    }
+
     /// Whether the rectangle is axis-aligned (its frame differs from the world's only by a
     /// shift), so rays need no rotation.
     pub fn is_axis_aligned(&self) -> bool {

@@ -34,6 +34,7 @@ pub mod grid;
 mod lidar;
 mod map;
 pub mod planning;
+mod rays;
 mod robot;
 mod scenario;
 pub mod workload;

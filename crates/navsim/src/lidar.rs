@@ -5,15 +5,17 @@
 //! distance from the robot centre to the first obstacle surface, clipped to
 //! `[range_min, range_max]`, and `range_max` when nothing is hit.
 //!
-//! Speed comes from culling, not approximation: for each shape only the rays inside the
-//! angle it subtends (plus one ray of margin) are tested, and each test is exact. In
+//! Speed comes from culling and vector lanes, not approximation: shapes wholly behind a
+//! LiDAR of at most 180° are skipped, for each other shape only the run of rays inside the
+//! angle it subtends (plus one ray of margin) is tested, and those tests run as the
+//! branch-free kernels of [`crate::rays`], compiled for AVX-512 or AVX2 when the CPU has
+//! them; each test is exact. In
 //! cluttered worlds a uniform grid over the static shapes ([`crate::broad`]) instead lets
 //! each ray test only the shapes in the cells it crosses before its first hit. Both give
 //! the bits of testing every ray against every shape ([`BroadPhase::BruteForce`]).
 
-use crate::geometry::{
-    Shape, Vec2, fast_atan2, ray_disc, ray_rect_inv, ray_rect_local, shape_hit, wrap_angle,
-};
+use crate::geometry::{Shape, Vec2, fast_atan2, shape_hit, wrap_angle};
+use crate::rays;
 use crate::robot::Pose;
 use crate::scenario::LidarSpec;
 use crate::world::{BroadPhase, World};
@@ -36,9 +38,16 @@ fn ceil_small(x: f64) -> f64 {
     if t < x { t + 1.0 } else { t }
 }
 
-/// How far below the exact distance to a shape its culling bound sits (m): far above the
-/// rounding of any hit distance, so skipping a ray already nearer never changes a reading.
-const NEAR_MARGIN: f64 = 1e-9;
+/// Slack (m) of the test that skips shapes behind the robot: far above the rounding of a
+/// dot product, so a shape that could be hit is never skipped.
+const CULL_MARGIN: f64 = 1e-9;
+
+/// The smaller of `m` and `r`, ignoring a NaN `r` as [`f64::min`] does, in one compare
+/// (`m` is never NaN in the folds that use it: they start from +∞).
+#[inline(always)]
+fn least(m: f64, r: f64) -> f64 {
+    if r < m { r } else { m }
+}
 
 /// A LiDAR's geometry and noise.
 #[derive(Clone, Debug)]
@@ -55,14 +64,19 @@ pub struct Lidar {
     pub sectors: usize,
     /// Gaussian reading noise (m).
     pub noise_std: f64,
-    /// Ray directions in the robot frame.
-    rel_dirs: Vec<Vec2>,
+    /// Ray directions in the robot frame, x and y apart (as are the ones below: the ray
+    /// kernels of [`crate::rays`] run along these slices).
+    rel_x: Vec<f64>,
+    rel_y: Vec<f64>,
     /// Ray directions in the world frame for the current scan.
-    dirs: Vec<Vec2>,
-    /// Their componentwise reciprocals, shared by every axis-aligned box.
-    inv_dirs: Vec<Vec2>,
-    /// Scratch: the shapes of a scan, nearest first.
-    order: Vec<(f64, usize)>,
+    dir_x: Vec<f64>,
+    dir_y: Vec<f64>,
+    /// Their reciprocals, shared by every axis-aligned box.
+    inv_x: Vec<f64>,
+    inv_y: Vec<f64>,
+    /// Angle between neighbouring rays (rad), and its reciprocal.
+    step: f64,
+    inv_step: f64,
 }
 
 impl Lidar {
@@ -76,14 +90,21 @@ impl Lidar {
             range_max: spec.range_max,
             sectors: spec.sectors,
             noise_std: spec.noise_std,
-            rel_dirs: Vec::new(),
-            dirs: vec![Vec2::default(); spec.rays],
-            inv_dirs: vec![Vec2::default(); spec.rays],
-            order: Vec::new(),
+            rel_x: Vec::new(),
+            rel_y: Vec::new(),
+            dir_x: vec![0.0; spec.rays],
+            dir_y: vec![0.0; spec.rays],
+            inv_x: vec![0.0; spec.rays],
+            inv_y: vec![0.0; spec.rays],
+            step: fov / spec.rays as f64,
+            inv_step: spec.rays as f64 / fov,
         };
-        l.rel_dirs = (0..spec.rays)
-            .map(|i| Vec2::from_angle(l.ray_angle(i)))
-            .collect();
+        (l.rel_x, l.rel_y) = (0..spec.rays)
+            .map(|i| {
+                let d = Vec2::from_angle(l.ray_angle(i));
+                (d.x, d.y)
+            })
+            .unzip();
         l
     }
 
@@ -95,16 +116,57 @@ impl Lidar {
     /// Casts every ray from `pose` into `world`, writing the clipped readings to `out`.
     pub fn scan(&mut self, world: &World, pose: Pose, rng: &mut impl Rng, out: &mut [f64]) {
         assert_eq!(out.len(), self.rays, "one reading per ray");
+        // The same code compiled for the widest vectors the CPU has: the per-ray loops are
+        // branch-free and vectorise, and every width gives the same bits (see `rays`).
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx512f") {
+                // SAFETY: the CPU has AVX-512F (checked on the line above).
+                return unsafe { self.scan_avx512(world, pose, rng, out) };
+            }
+            if std::arch::is_x86_feature_detected!("avx2") {
+                // SAFETY: the CPU has AVX2 (checked on the line above).
+                return unsafe { self.scan_avx2(world, pose, rng, out) };
+            }
+        }
+        self.scan_any(world, pose, rng, out);
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f")]
+    unsafe fn scan_avx512(
+        &mut self,
+        world: &World,
+        pose: Pose,
+        rng: &mut impl Rng,
+        out: &mut [f64],
+    ) {
+        self.scan_any(world, pose, rng, out);
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn scan_avx2(&mut self, world: &World, pose: Pose, rng: &mut impl Rng, out: &mut [f64]) {
+        self.scan_any(world, pose, rng, out);
+    }
+
+    /// The scan itself, inlined into each of the variants above.
+    #[inline(always)]
+    fn scan_any(&mut self, world: &World, pose: Pose, rng: &mut impl Rng, out: &mut [f64]) {
         let p = pose.position();
         let (s, c) = pose.yaw.sin_cos();
-        for ((d, inv), r) in self
-            .dirs
+        let heading = Vec2::new(c, s);
+        for ((((dx, dy), ix), iy), (&rx, &ry)) in self
+            .dir_x
             .iter_mut()
-            .zip(&mut self.inv_dirs)
-            .zip(&self.rel_dirs)
+            .zip(&mut self.dir_y)
+            .zip(&mut self.inv_x)
+            .zip(&mut self.inv_y)
+            .zip(self.rel_x.iter().zip(&self.rel_y))
         {
-            *d = r.rotate(c, s);
-            *inv = Vec2::new(1.0 / d.x, 1.0 / d.y);
+            let d = Vec2::new(rx, ry).rotate(c, s);
+            (*dx, *dy) = (d.x, d.y);
+            (*ix, *iy) = (1.0 / d.x, 1.0 / d.y);
         }
         let (lo, hi) = world.bounds;
         let inside = p.x > lo.x && p.x < hi.x && p.y > lo.y && p.y < hi.y;
@@ -113,16 +175,16 @@ impl Lidar {
             // From inside, the walls' inner faces are the arena's edges: each ray leaves
             // the box [lo, hi] at the nearer of its x and y exits, exactly as the wall
             // shapes would report, at a fraction of the cost.
-            for (o, inv) in out.iter_mut().zip(&self.inv_dirs) {
-                let tx = if inv.x > 0.0 {
-                    (hi.x - p.x) * inv.x
+            for ((o, &ix), &iy) in out.iter_mut().zip(&self.inv_x).zip(&self.inv_y) {
+                let tx = if ix > 0.0 {
+                    (hi.x - p.x) * ix
                 } else {
-                    (lo.x - p.x) * inv.x
+                    (lo.x - p.x) * ix
                 };
-                let ty = if inv.y > 0.0 {
-                    (hi.y - p.y) * inv.y
+                let ty = if iy > 0.0 {
+                    (hi.y - p.y) * iy
                 } else {
-                    (lo.y - p.y) * inv.y
+                    (lo.y - p.y) * iy
                 };
                 *o = tx.min(ty);
             }
@@ -140,9 +202,10 @@ impl Lidar {
             g.contains(p) && (world.broad_phase() == BroadPhase::Grid || g.shapes() >= self.rays)
         });
         if world.broad_phase() == BroadPhase::BruteForce {
-            for ((o, d), inv) in out.iter_mut().zip(&self.dirs).zip(&self.inv_dirs) {
+            for (i, o) in out.iter_mut().enumerate() {
+                let (d, inv) = self.ray(i);
                 for shape in rest {
-                    if let Some(t) = shape_hit(shape, p, *d, *inv).filter(|t| t < o) {
+                    if let Some(t) = shape_hit(shape, p, d, inv).filter(|t| t < o) {
                         *o = t;
                     }
                 }
@@ -151,56 +214,78 @@ impl Lidar {
             // The few shapes outside the grid first: their hits tighten the walk's exit.
             if !walls_done {
                 for shape in world.boundary_shapes() {
-                    self.cast_shape(shape, p, pose.yaw, out);
+                    if !self.behind(shape, p, heading) {
+                        self.cast_shape(shape, p, pose.yaw, out);
+                    }
                 }
             }
             for shape in world.unbinned_shapes() {
-                self.cast_shape(shape, p, pose.yaw, out);
+                if !self.behind(shape, p, heading) {
+                    self.cast_shape(shape, p, pose.yaw, out);
+                }
             }
             let shapes = world.shapes();
-            for ((o, d), inv) in out.iter_mut().zip(&self.dirs).zip(&self.inv_dirs) {
-                g.cast(p, *d, *inv, self.range_max, o, |k| {
-                    shape_hit(&shapes[k], p, *d, *inv)
+            for (i, o) in out.iter_mut().enumerate() {
+                let (d, inv) = self.ray(i);
+                g.cast(p, d, inv, self.range_max, o, |k| {
+                    shape_hit(&shapes[k], p, d, inv)
                 });
             }
         } else {
-            // Nearest first, so that rays already blocked nearer skip farther shapes.
-            let mut order = std::mem::take(&mut self.order);
-            order.clear();
-            order.extend(
-                rest.iter()
-                    .enumerate()
-                    .map(|(k, s)| ((s.center() - p).norm() - s.bounding_radius(), k)),
-            );
-            order.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
-            for &(_, k) in &order {
-                self.cast_shape(&rest[k], p, pose.yaw, out);
+            // In any order: a reading is the least hit, and the kernels have no early exit
+            // that an order could feed.
+            for shape in rest {
+                if !self.behind(shape, p, heading) {
+                    self.cast_shape(shape, p, pose.yaw, out);
+                }
             }
-            self.order = order;
         }
         if let Some(g) = world.grid() {
-            for (o, d) in out.iter_mut().zip(&self.dirs) {
+            for (i, o) in out.iter_mut().enumerate() {
                 let limit = o.min(self.range_max);
-                if let Some(t) = g.ray_distance(p, *d, limit) {
+                if let Some(t) = g.ray_distance(p, self.ray(i).0, limit) {
                     *o = o.min(t);
                 }
             }
         }
-        let noise =
-            (self.noise_std > 0.0).then(|| Normal::new(0.0, self.noise_std).expect("σ ≥ 0"));
-        for o in out.iter_mut() {
-            let mut r = o.min(self.range_max);
-            if let Some(n) = &noise {
-                r += n.sample(rng);
+        let (range_min, range_max) = (self.range_min, self.range_max);
+        if self.noise_std > 0.0 {
+            let noise = Normal::new(0.0, self.noise_std).expect("σ ≥ 0");
+            for o in out.iter_mut() {
+                let r = o.min(range_max) + noise.sample(rng);
+                *o = r.clamp(range_min, range_max) + 0.0;
             }
-            // `+ 0.0` turns a −0.0 into +0.0 and changes nothing else: a ray that starts on a
-            // surface reads 0, and the broad phases must agree on it to the bit.
-            *o = r.clamp(self.range_min, self.range_max) + 0.0;
+        } else {
+            // `clamp` as `max` (range_min < range_max, checked on load), which vectorises.
+            // `+ 0.0` turns a −0.0 into +0.0 and changes nothing else: a ray that starts on
+            // a surface reads 0, and the broad phases must agree on it to the bit.
+            for o in out.iter_mut() {
+                *o = o.min(range_max).max(range_min) + 0.0;
+            }
         }
     }
 
+    /// Ray `i`'s world direction and its reciprocal, for the one-ray paths.
+    #[inline(always)]
+    fn ray(&self, i: usize) -> (Vec2, Vec2) {
+        (
+            Vec2::new(self.dir_x[i], self.dir_y[i]),
+            Vec2::new(self.inv_x[i], self.inv_y[i]),
+        )
+    }
+
+    /// Whether `shape` lies wholly behind the robot at `p` facing `heading`, out of reach of
+    /// a field of view of at most 180°: every ray then points into the half-plane ahead
+    /// (its angle from the heading is below 90° by half a ray at least). Only a quick
+    /// skip: whatever it lets through, [`Lidar::cast_shape`] culls exactly.
+    #[inline(always)]
+    fn behind(&self, shape: &Shape, p: Vec2, heading: Vec2) -> bool {
+        self.fov <= PI && (shape.center() - p).dot(heading) < -shape.bounding_radius() - CULL_MARGIN
+    }
+
     /// Tests one shape against the rays that can reach it (the same exact tests as
-    /// [`shape_hit`], on fewer rays).
+    /// [`shape_hit`], on fewer rays, run by the kernels of [`crate::rays`]).
+    #[inline(always)]
     fn cast_shape(&self, shape: &Shape, p: Vec2, yaw: f64, out: &mut [f64]) {
         let to_c = shape.center() - p;
         let dist = to_c.norm();
@@ -213,127 +298,95 @@ impl Lidar {
                 // Seen from outside, a convex shape spans less than π around the
                 // direction to its centre, so corner angles relative to it never wrap;
                 // the two outline corners bound the others.
-                let span = r.silhouette(o).map(|corners| {
-                    let (mut lo, mut hi) = (0.0f64, 0.0f64);
-                    for q in corners {
-                        let q = q - p;
-                        let a = fast_atan2(to_c.cross(q), to_c.dot(q));
-                        lo = lo.min(a);
-                        hi = hi.max(a);
+                // (A `match`, not `Option::map`: a closure would be compiled apart, without
+                // the caller's vector width.)
+                let span = match r.silhouette(o) {
+                    Some(corners) => {
+                        let (mut lo, mut hi) = (0.0f64, 0.0f64);
+                        for q in corners {
+                            let q = q - p;
+                            let a = fast_atan2(to_c.cross(q), to_c.dot(q));
+                            lo = lo.min(a);
+                            hi = hi.max(a);
+                        }
+                        Some((lo, hi))
                     }
-                    (lo, hi)
-                });
-                let half = r.half;
-                // Seen from outside, no hit is nearer than the distance to the rectangle
-                // (less a margin far above rounding).
-                let near = if span.is_some() {
-                    let q = Vec2::new((o.x.abs() - half.x).max(0.0), (o.y.abs() - half.y).max(0.0));
-                    q.norm() - NEAR_MARGIN
-                } else {
-                    f64::NEG_INFINITY
+                    None => None,
                 };
-                if r.is_axis_aligned() {
-                    self.for_rays_in(
-                        span,
-                        near,
-                        to_c,
-                        yaw,
-                        |i| ray_rect_inv(o, self.inv_dirs[i], half),
-                        out,
-                    );
-                } else {
-                    self.for_rays_in(
-                        span,
-                        near,
-                        to_c,
-                        yaw,
-                        |i| ray_rect_local(o, r.dir_to_local(self.dirs[i]), half),
-                        out,
-                    );
+                let half = r.half;
+                let axis_aligned = r.is_axis_aligned();
+                for (from, to) in self.rays_in(span, to_c, yaw) {
+                    let out = &mut out[from..to];
+                    if axis_aligned {
+                        let (ix, iy) = (&self.inv_x[from..to], &self.inv_y[from..to]);
+                        rays::rect_axis(o, half, ix, iy, out);
+                    } else {
+                        let (dx, dy) = (&self.dir_x[from..to], &self.dir_y[from..to]);
+                        rays::rect_turned(o, r.cos_sin(), half, dx, dy, out);
+                    }
                 }
             }
             Shape::Disc(d) => {
-                let span = (dist > d.radius).then(|| {
+                let span = if dist > d.radius {
                     let h = fast_atan2(d.radius, (dist * dist - d.radius * d.radius).sqrt());
-                    (-h, h)
-                });
-                let o = p - d.center;
-                let near = if span.is_some() {
-                    dist - d.radius - NEAR_MARGIN
+                    Some((-h, h))
                 } else {
-                    f64::NEG_INFINITY
+                    None
                 };
-                self.for_rays_in(
-                    span,
-                    near,
-                    to_c,
-                    yaw,
-                    |i| ray_disc(o, self.dirs[i], d.radius),
-                    out,
-                );
+                let o = p - d.center;
+                for (from, to) in self.rays_in(span, to_c, yaw) {
+                    let (dx, dy) = (&self.dir_x[from..to], &self.dir_y[from..to]);
+                    rays::disc(o, d.radius, dx, dy, &mut out[from..to]);
+                }
             }
         }
     }
 
-    /// Runs `hit` on each ray whose direction lies within `span` (angles relative to the
-    /// direction `to_c`; `None` = every ray) and keeps the nearest distance. Rays already at
-    /// or below `near` (a lower bound of every hit distance) are left alone.
-    fn for_rays_in(
-        &self,
-        span: Option<(f64, f64)>,
-        near: f64,
-        to_c: Vec2,
-        yaw: f64,
-        hit: impl Fn(usize) -> Option<f64>,
-        out: &mut [f64],
-    ) {
-        let mut visit = |from: usize, to: usize| {
-            for (i, o) in out.iter_mut().enumerate().take(to).skip(from) {
-                if *o <= near {
-                    continue;
-                }
-                if let Some(t) = hit(i).filter(|t| t < o) {
-                    *o = t;
-                }
-            }
-        };
+    /// The runs of rays `from..to` whose directions lie within `span` (angles relative to
+    /// the direction `to_c`; `None` = every ray), with one ray of margin on each side: at
+    /// most three, one per turn of the angle, empty runs being `(0, 0)`.
+    #[inline(always)]
+    fn rays_in(&self, span: Option<(f64, f64)>, to_c: Vec2, yaw: f64) -> [(usize, usize); 3] {
+        let every = [(0, self.rays), (0, 0), (0, 0)];
         let Some((lo, hi)) = span else {
-            visit(0, self.rays);
-            return;
+            return every;
         };
         let centre = wrap_angle(fast_atan2(to_c.y, to_c.x) - yaw);
-        let step = self.fov / self.rays as f64;
+        let (step, inv_step) = (self.step, self.inv_step);
         let n = self.rays as f64;
-        for shift in [-TAU, 0.0, TAU] {
+        let mut runs = [(0, 0); 3];
+        for (run, shift) in runs.iter_mut().zip([-TAU, 0.0, TAU]) {
             let (a, b) = (centre + lo + shift, centre + hi + shift);
             if b < -PI - step || a > PI + step {
                 continue;
             }
             // Ray i is at −fov/2 + (i + ½)·step; one ray of margin covers the fast atan2.
+            // (Times the reciprocal: an ulp of difference is far inside that margin.)
             let (x, y) = (
-                (a + self.fov / 2.0) / step - 0.5,
-                (b + self.fov / 2.0) / step - 0.5,
+                (a + self.fov / 2.0) * inv_step - 0.5,
+                (b + self.fov / 2.0) * inv_step - 0.5,
             );
             if !(x.abs() < 1e15 && y.abs() < 1e15) {
                 // Not a usable angle (a non-finite pose): test every ray.
-                visit(0, self.rays);
-                return;
+                return every;
             }
             let first = ceil_small(x) - 1.0;
             let last = floor_small(y) + 1.0;
             let from = first.max(0.0);
             let to = (last + 1.0).min(n);
             if from < to {
-                visit(from as usize, to as usize);
+                *run = (from as usize, to as usize);
             }
         }
+        runs
     }
 
-    /// Reduces ray readings to sector minima (`out.len() == sectors`).
+    /// Reduces ray readings to sector minima (`out.len() == sectors`); NaN readings are
+    /// skipped, as by [`f64::min`].
     pub fn reduce_sectors(&self, readings: &[f64], out: &mut [f64]) {
         let per = self.rays / self.sectors;
         for (o, chunk) in out.iter_mut().zip(readings.chunks_exact(per)) {
-            *o = chunk.iter().copied().fold(f64::INFINITY, f64::min);
+            *o = chunk.iter().copied().fold(f64::INFINITY, least);
         }
     }
 }
