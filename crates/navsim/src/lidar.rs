@@ -196,10 +196,12 @@ impl Lidar {
         } else {
             world.shapes()
         };
-        // The grid pays per ray, culling per shape: `Auto` walks the grid only where the
-        // shapes outnumber the rays (the crossover measured in docs/results/env-speed.md).
+        // The grid pays per ray, culling per shape: `Auto` walks the grid only where there
+        // are 2.5 shapes per ray or more (the crossover of the vectorised culling, measured
+        // in docs/results/env-scaling.md).
         let grid = world.shape_grid().filter(|g| {
-            g.contains(p) && (world.broad_phase() == BroadPhase::Grid || g.shapes() >= self.rays)
+            g.contains(p)
+                && (world.broad_phase() == BroadPhase::Grid || 2 * g.shapes() >= 5 * self.rays)
         });
         if world.broad_phase() == BroadPhase::BruteForce {
             for (i, o) in out.iter_mut().enumerate() {

@@ -34,8 +34,8 @@ pub struct World {
 pub enum BroadPhase {
     /// A uniform grid over the static shapes when there are at least
     /// [`GRID_MIN_SHAPES`] of them (not counting boundary walls), else angular culling;
-    /// the LiDAR walks the grid only when those shapes outnumber its rays (clearances use
-    /// it always).
+    /// the LiDAR walks the grid only when those shapes number at least 2.5 per ray
+    /// (clearances use it always).
     #[default]
     Auto,
     /// Angular culling only: each shape is tested against the rays in the angle it
