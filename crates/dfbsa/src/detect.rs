@@ -42,11 +42,12 @@ pub struct Spike {
 /// Streaming detector for simulated output: feed it (t, S, S_ext) points in time order.
 #[derive(Debug, Clone)]
 pub struct OnlineDetector {
-    det: Detector,
-    in_spike: bool,
-    prev_s: f64,
-    peak: f64,
-    peak_t: f64,
+    // Crate-visible so that `crate::lanes` can run this detector on several lanes at once.
+    pub(crate) det: Detector,
+    pub(crate) in_spike: bool,
+    pub(crate) prev_s: f64,
+    pub(crate) peak: f64,
+    pub(crate) peak_t: f64,
 }
 
 impl OnlineDetector {

@@ -6,7 +6,10 @@
 //! would take for it alone (same step-size control, quiet skips, rejections and noise
 //! draws), but the arithmetic of an attempted step (the coefficients, the six `e^z − 1`, the
 //! error norm) is done for all lanes in one loop that the compiler vectorises (AVX-512 or
-//! AVX2, picked at run time). A lane whose run ends takes the next one from the queue.
+//! AVX2, picked at run time). So is the bookkeeping of ordinary steps (accept or reject,
+//! the next step size, the detector, the quiet test: `complete_all`); the driver's scalar
+//! code only sees a lane at a pulse edge, a segment end, a quiet stretch, a spike's end or
+//! on every step of a noisy run. A lane whose run ends takes the next one from the queue.
 //!
 //! The one difference to the one-laser integrator is `e^z − 1`: here it is
 //! `expm1::exp_m1` (a series that vectorises, within a few ulp of the C library's),
@@ -15,7 +18,7 @@
 //! threads: a lane's arithmetic never looks at another lane.
 
 use crate::detect::{OnlineDetector, Spike};
-use crate::drive::{Drive, Piece};
+use crate::drive::{Drive, Piece, PulseShape};
 use crate::error::{Error, Result};
 use crate::expm1::exp_m1;
 use crate::integrate::{Stats, StepInfo, Tolerances};
@@ -95,9 +98,26 @@ pub fn simulate_lanes<D: Drive + ?Sized>(
             }
         }
         kernel(&mut batch, &opts.tol);
+        // Steps the kernel completed itself, shown in the order they were taken.
+        for l in 0..LANES {
+            if batch.accepted[l] != 0 {
+                on_step(batch.job[l], &batch.accepted_step(l));
+            }
+        }
         for (l, slot) in lanes.iter_mut().enumerate() {
+            if batch.event[l] == EVENT_NONE {
+                continue;
+            }
             if let Some(lane) = slot.as_mut() {
-                lane.complete(&batch, l, &mut on_step)?;
+                lane.pull(&batch, l);
+                match batch.event[l] {
+                    EVENT_COMPLETE => lane.complete(&batch, l, &mut on_step)?,
+                    _ if batch.emitted[l] != 0 => lane.spikes.push(Spike {
+                        time: lane.detector.peak_t,
+                        peak: lane.detector.peak,
+                    }),
+                    _ => {}
+                }
                 advance(
                     slot,
                     l,
@@ -118,9 +138,9 @@ pub fn simulate_lanes<D: Drive + ?Sized>(
 
 /// Brings lane `l` to its next attempted step and loads it into the batch; a lane whose
 /// run is over hands in its result and takes the next job, or stays empty.
-// This and the lane's per-step methods are forced inline into the lane loop: the scalar
-// bookkeeping is about half the run time, and inlined it runs 1.2x faster (measured with
-// `photonav bench`'s laser workload, same results to the bit).
+// This and the lane's per-step methods are forced inline into the lane loop: they ran on
+// every step before `complete_all` took ordinary steps over, and inlined ran 1.2x faster
+// (measured with `photonav bench`'s laser workload, same results to the bit).
 #[inline(always)]
 fn advance<'a, D: Drive + ?Sized>(
     slot: &mut Option<Lane<'a, D>>,
@@ -140,7 +160,7 @@ fn advance<'a, D: Drive + ?Sized>(
         }
         let lane = slot.as_mut().expect("filled above");
         if lane.prepare(&opts.tol, on_step)? {
-            lane.load(batch, l);
+            lane.load(batch, l, &opts.tol);
             return Ok(());
         }
         let done = slot.take().expect("filled above");
@@ -307,10 +327,11 @@ impl<'a, D: Drive + ?Sized> Lane<'a, D> {
         }
     }
 
-    /// Puts the attempted step's inputs into lane `l` of the batch.
+    /// Puts the attempted step's inputs into lane `l` of the batch, with everything the
+    /// kernel needs to complete ordinary steps of this lane itself (see [`Batch`]).
     #[inline(always)]
-    fn load(&self, b: &mut Batch, l: usize) {
-        let (h, _, _) = self.step;
+    fn load(&self, b: &mut Batch, l: usize, tol: &Tolerances) {
+        let (h, hits_limit, limit) = self.step;
         let drive = self.job.drive;
         b.n1[l] = self.y.n1;
         b.n2[l] = self.y.n2;
@@ -322,6 +343,80 @@ impl<'a, D: Drive + ?Sized> Lane<'a, D> {
             b.set_consts(l, &self.consts);
             b.loaded[l] = Some((self.index, self.seg));
         }
+        b.job[l] = self.index;
+        b.t[l] = self.t;
+        b.hc[l] = self.h;
+        b.hits[l] = hits_limit as u64;
+        b.limit[l] = limit;
+        b.seg_end[l] = self.seg_end;
+        b.brk[l] = self.brk;
+        b.quiet_to[l] = self.quiet_to;
+        b.h_max[l] = self.h_max;
+        // The kernel evaluates S_ext as `base`, or `amp` inside [start, start + width):
+        // that is every piece of a rectangular train; other pieces and noisy runs take
+        // every step here.
+        let piece = match self.piece {
+            Piece::Constant(v) => Some((0.0, 0.0, v, v)),
+            Piece::Pulse {
+                shape: PulseShape::Rectangular,
+                start,
+                amplitude,
+                width,
+            } => Some((start, width, amplitude, 0.0)),
+            _ => None,
+        };
+        b.fast[l] = (piece.is_some() && self.job.noise.is_none()) as u64;
+        let (start, width, amp, base) = piece.unwrap_or_default();
+        b.p_start[l] = start;
+        b.p_width[l] = width;
+        b.p_amp[l] = amp;
+        b.p_base[l] = base;
+        // The quiet and settling tests of `prepare`, with their bounds computed as there.
+        b.q_on[l] = 0;
+        b.settle_on[l] = 0;
+        if let (Some(q), Some((_, Some(lin)))) = (&tol.quiet, &self.linear) {
+            b.q_on[l] = 1;
+            b.r_n1[l] = lin.rest.n1;
+            b.r_n2[l] = lin.rest.n2;
+            b.r_s[l] = lin.rest.s;
+            b.q_n1[l] = q.carriers * lin.unit[0];
+            b.q_n2[l] = q.carriers * lin.unit[1];
+            b.q_s[l] = q.photons * lin.unit[2];
+            if let Some(m) = q.settle_at_end {
+                b.settle_on[l] = 1;
+                b.settle_s[l] = (1.0 + q.photons) * lin.rest.s / (1.0 - m);
+                b.settle_g[l] = (1.0 - m) * self.model.net_gain(lin.rest.n1, lin.rest.n2);
+            }
+        }
+        let d = &self.detector;
+        b.d_in[l] = d.in_spike as u64;
+        b.d_prev[l] = d.prev_s;
+        b.d_peak[l] = d.peak;
+        b.d_peak_t[l] = d.peak_t;
+        b.d_thr[l] = d.det.threshold;
+        b.d_rel[l] = d.det.threshold * d.det.release;
+        b.steps[l] = self.stats.steps;
+        b.rejected[l] = self.stats.rejected;
+    }
+
+    /// Takes back what the kernel advanced in lane `l` (see [`Lane::load`]).
+    #[inline(always)]
+    fn pull(&mut self, b: &Batch, l: usize) {
+        self.y = State {
+            n1: b.n1[l],
+            n2: b.n2[l],
+            s: b.s[l],
+        };
+        self.t = b.t[l];
+        self.h = b.hc[l];
+        self.step = (b.h[l], b.hits[l] != 0, b.limit[l]);
+        let d = &mut self.detector;
+        d.in_spike = b.d_in[l] != 0;
+        d.prev_s = b.d_prev[l];
+        d.peak = b.d_peak[l];
+        d.peak_t = b.d_peak_t[l];
+        self.stats.steps = b.steps[l];
+        self.stats.rejected = b.rejected[l];
     }
 
     /// Accepts or rejects the attempted step from the batch's lane `l`.
@@ -391,8 +486,24 @@ impl<'a, D: Drive + ?Sized> Lane<'a, D> {
 }
 
 type Lanes = [f64; LANES];
+/// Per-lane flags, 0 or 1: 64 bits wide like the numbers, so that loops over them vectorise.
+type Flags = [u64; LANES];
+
+/// What the driver must do for a lane after a kernel call (in [`Batch::event`]): nothing
+/// (the kernel completed or rejected the step and loaded the next one); complete the step
+/// and prepare the next; or only prepare the next (a break, a segment end, a quiet
+/// stretch or a spike's end is due).
+const EVENT_NONE: u64 = 0;
+const EVENT_COMPLETE: u64 = 1;
+const EVENT_PREPARE: u64 = 2;
 
 /// One attempted step of every lane, structure of arrays: inputs, then outputs.
+///
+/// Most steps are ordinary: accepted or rejected inside a drive piece, not ending on it,
+/// noiseless. The kernel completes those itself, in the same operations as
+/// [`Lane::complete`] and [`Lane::prepare`] (the lane's time, step size, state, detector and
+/// counters live here meanwhile, from [`Lane::load`] to [`Lane::pull`]), and hands the
+/// driver only the others: the scalar bookkeeping per step was about half the run time.
 #[derive(Default)]
 struct Batch {
     n1: Lanes,
@@ -423,6 +534,54 @@ struct Batch {
     grow: Lanes,
     /// Whose constants (job, segment) each lane holds: they change only with the segment.
     loaded: [Option<(usize, usize)>; LANES],
+    /// The lane's job.
+    job: [usize; LANES],
+    /// The kernel may complete this lane's steps (see [`Lane::load`]).
+    fast: Flags,
+    /// The lane's time, carried step size, and whether the attempted step ends at `limit`.
+    t: Lanes,
+    hc: Lanes,
+    hits: Flags,
+    limit: Lanes,
+    seg_end: Lanes,
+    brk: Lanes,
+    quiet_to: Lanes,
+    h_max: Lanes,
+    /// The drive piece: S_ext is `p_amp` inside [`p_start`, `p_start + p_width`), else `p_base`.
+    p_start: Lanes,
+    p_width: Lanes,
+    p_amp: Lanes,
+    p_base: Lanes,
+    /// The quiet test: resting state and bounds; the settling test's bounds.
+    q_on: Flags,
+    r_n1: Lanes,
+    r_n2: Lanes,
+    r_s: Lanes,
+    q_n1: Lanes,
+    q_n2: Lanes,
+    q_s: Lanes,
+    settle_on: Flags,
+    settle_s: Lanes,
+    settle_g: Lanes,
+    /// The detector's state, threshold and release level.
+    d_in: Flags,
+    d_prev: Lanes,
+    d_peak: Lanes,
+    d_peak_t: Lanes,
+    d_thr: Lanes,
+    d_rel: Lanes,
+    steps: [u64; LANES],
+    rejected: [u64; LANES],
+    /// Outputs for the driver: the step the kernel accepted (start, start state, S_ext at
+    /// its end), the event, and whether the detector ended a spike.
+    accepted: Flags,
+    t0: Lanes,
+    y0_n1: Lanes,
+    y0_n2: Lanes,
+    y0_s: Lanes,
+    s_end: Lanes,
+    event: [u64; LANES],
+    emitted: Flags,
 }
 
 impl Batch {
@@ -449,7 +608,189 @@ impl Batch {
         self.sm[l] = 0.0;
         self.set_consts(l, &CoeffConsts::default());
         self.loaded[l] = None;
+        self.fast[l] = 0;
     }
+
+    /// The step the kernel accepted in lane `l`, for the observer.
+    #[inline(always)]
+    fn accepted_step(&self, l: usize) -> StepInfo {
+        let cm = Coeffs {
+            a: [self.am[0][l], self.am[1][l], self.am[2][l]],
+            b: [self.bm[0][l], self.bm[1][l], self.bm[2][l]],
+        };
+        let y0 = State {
+            n1: self.y0_n1[l],
+            n2: self.y0_n2[l],
+            s: self.y0_s[l],
+        };
+        let y = State {
+            n1: self.n1[l],
+            n2: self.n2[l],
+            s: self.s[l],
+        };
+        StepInfo::new((self.t0[l], self.t[l]), (y0, y), self.s_end[l], false, cm)
+    }
+}
+
+/// Whole-batch operations for [`complete_all`]: each is one short loop over the lanes,
+/// which the compiler turns into one or two vector instructions (written as one loop with
+/// the per-lane logic, the same work stayed scalar). Masks are all ones or zero per lane.
+mod v {
+    use super::{LANES, Lanes};
+
+    pub(super) type Mask = [u64; LANES];
+
+    macro_rules! lanewise {
+        ($name:ident, $t:ty, |$($x:ident: $xt:ty),*| $body:expr) => {
+            #[inline(always)]
+            pub(super) fn $name($($x: $xt),*) -> $t {
+                let mut out = [Default::default(); LANES];
+                for l in 0..LANES {
+                    out[l] = {
+                        $(let $x = $x[l];)*
+                        $body
+                    };
+                }
+                out
+            }
+        };
+    }
+
+    #[inline(always)]
+    fn m(c: bool) -> u64 {
+        if c { u64::MAX } else { 0 }
+    }
+
+    lanewise!(lt, Mask, |a: Lanes, b: Lanes| m(a < b));
+    lanewise!(le, Mask, |a: Lanes, b: Lanes| m(a <= b));
+    lanewise!(nonzero, Mask, |a: [u64; LANES]| m(a != 0));
+    lanewise!(finite, Mask, |a: Lanes| m(a.is_finite()));
+    lanewise!(and, Mask, |a: Mask, b: Mask| a & b);
+    lanewise!(or, Mask, |a: Mask, b: Mask| a | b);
+    lanewise!(andnot, Mask, |a: Mask, b: Mask| a & !b);
+    lanewise!(not, Mask, |a: Mask| !a);
+    lanewise!(select, Lanes, |c: Mask, a: Lanes, b: Lanes| f64::from_bits(
+        (a.to_bits() & c) | (b.to_bits() & !c)
+    ));
+    lanewise!(
+        select_u,
+        [u64; LANES],
+        |c: Mask, a: [u64; LANES], b: [u64; LANES]| (a & c) | (b & !c)
+    );
+    lanewise!(bit, [u64; LANES], |c: Mask| c & 1);
+    lanewise!(add_u, [u64; LANES], |a: [u64; LANES], b: [u64; LANES]| a
+        + b);
+    lanewise!(add, Lanes, |a: Lanes, b: Lanes| a + b);
+    lanewise!(sub, Lanes, |a: Lanes, b: Lanes| a - b);
+    lanewise!(mul, Lanes, |a: Lanes, b: Lanes| a * b);
+
+    #[inline(always)]
+    pub(super) fn scale(a: Lanes, f: f64) -> Lanes {
+        a.map(|x| f * x)
+    }
+    lanewise!(min, Lanes, |a: Lanes, b: Lanes| a.min(b));
+    lanewise!(abs_sub, Lanes, |a: Lanes, b: Lanes| (a - b).abs());
+}
+
+/// S_ext at the times `t` in each lane's piece: [`Piece::s_ext`] for the pieces
+/// [`Lane::load`] lets the kernel handle (a rectangular pulse gives `amplitude · 1`
+/// inside, `amplitude · 0 = 0` outside).
+#[inline(always)]
+fn piece_s_ext(b: &Batch, t: &Lanes) -> Lanes {
+    let dt = v::sub(*t, b.p_start);
+    let inside = v::and(v::le([0.0; LANES], dt), v::lt(dt, b.p_width));
+    v::select(inside, b.p_amp, b.p_base)
+}
+
+/// [`Lane::complete`] and [`Lane::prepare`] for every lane whose step is ordinary, in the
+/// same operations; the others are left as they were, flagged for the driver.
+#[inline(always)]
+fn complete_all(b: &mut Batch) {
+    use v::*;
+    let (t, h, err) = (b.t, b.h, b.err);
+    // !err.is_finite() || err > 1.0
+    let reject = or(not(finite(err)), lt([1.0; LANES], err));
+    let h_rejected = mul(h, b.shrink);
+    // Steps ending on their limit, and step-size collapse, are the driver's.
+    let pre = or(
+        or(not(nonzero(b.fast)), andnot(nonzero(b.hits), reject)),
+        and(reject, lt(h_rejected, [1e-20; LANES])),
+    );
+    let acc = andnot(not(pre), reject);
+    let rej = andnot(reject, pre);
+    let t1 = select(acc, add(t, h), t);
+    let n1 = select(acc, b.hi_n1, b.n1);
+    let n2 = select(acc, b.hi_n2, b.n2);
+    let s = select(acc, b.hi_s, b.s);
+    let s_end = piece_s_ext(b, &t1);
+    // OnlineDetector::push(t1, s, s_end).
+    let vv = sub(s, s_end);
+    let rising = lt(b.d_prev, s);
+    let was_in = nonzero(b.d_in);
+    let higher = and(was_in, lt(b.d_peak, vv));
+    let starts = and(andnot(le(b.d_thr, vv), was_in), rising);
+    let ends = and(was_in, lt(vv, b.d_rel));
+    let emitted = and(acc, ends);
+    let new_peak = and(acc, or(higher, starts));
+    b.d_prev = select(acc, s, b.d_prev);
+    b.d_peak = select(new_peak, vv, b.d_peak);
+    b.d_peak_t = select(new_peak, t1, b.d_peak_t);
+    let now_in = or(andnot(was_in, ends), starts);
+    b.d_in = select_u(acc, bit(now_in), b.d_in);
+    let hc = select(
+        acc,
+        min(mul(h, b.grow), b.h_max),
+        select(rej, h_rejected, b.hc),
+    );
+    b.steps = add_u(b.steps, bit(acc));
+    b.rejected = add_u(b.rejected, bit(rej));
+    // Lane::prepare from its segment and break checks on.
+    let limit = b.limit;
+    let leaves = or(le(b.seg_end, t1), le(b.brk, t1));
+    let near_rest = and(
+        and(
+            le(abs_sub(n1, b.r_n1), b.q_n1),
+            le(abs_sub(n2, b.r_n2), b.q_n2),
+        ),
+        le(abs_sub(s, b.r_s), b.q_s),
+    );
+    // Yamada::net_gain.
+    let gain = sub(
+        add(mul(b.c1, sub(n1, b.ng1)), mul(b.c2, sub(n2, b.ng2))),
+        b.inv_tau_ph,
+    );
+    let settling = and(
+        and(nonzero(b.settle_on), le(b.seg_end, limit)),
+        and(le(s, b.settle_s), le(gain, b.settle_g)),
+    );
+    let quiet = and(
+        and(nonzero(b.q_on), le(limit, b.quiet_to)),
+        and(lt(scale(hc, 2.0), sub(limit, t1)), or(near_rest, settling)),
+    );
+    let post = or(or(leaves, quiet), emitted);
+    let h_capped = min(hc, b.h_max);
+    let hits = lt(sub(limit, add(t1, h_capped)), [1e-17; LANES]);
+    let h_next = select(hits, sub(limit, t1), h_capped);
+    b.t = t1;
+    b.hc = hc;
+    b.n1 = n1;
+    b.n2 = n2;
+    b.s = s;
+    b.h = select(pre, h, h_next);
+    b.hits = select_u(pre, b.hits, bit(hits));
+    let s0 = piece_s_ext(b, &t1);
+    let sm = piece_s_ext(b, &add(t1, scale(h_next, 0.5)));
+    b.s0 = select(pre, b.s0, s0);
+    b.sm = select(pre, b.sm, sm);
+    b.accepted = bit(acc);
+    b.emitted = bit(emitted);
+    b.t0 = t;
+    b.s_end = s_end;
+    b.event = select_u(
+        pre,
+        [EVENT_COMPLETE; LANES],
+        select_u(post, [EVENT_PREPARE; LANES], [EVENT_NONE; LANES]),
+    );
 }
 
 /// φ₁(z) = (e^z − 1)/z from e = e^z − 1 (as in [`crate::integrate`]).
@@ -528,7 +869,11 @@ fn step_all(b: &mut Batch, tol: &Tolerances) {
         b.hi_n1[l] = high[0];
         b.hi_n2[l] = high[1];
         b.hi_s[l] = high[2];
+        b.y0_n1[l] = n1;
+        b.y0_n2[l] = n2;
+        b.y0_s[l] = s;
     }
+    complete_all(b);
 }
 
 fn step_plain(b: &mut Batch, tol: &Tolerances) {

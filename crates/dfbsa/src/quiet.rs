@@ -110,8 +110,9 @@ const IDENTITY: M3 = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
 /// x = (δN₁/N₁*, δN₂/N_g2, δS/S*).
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct Linear {
-    rest: State,
-    unit: [f64; 3],
+    // Crate-visible so that `crate::lanes` can test [`Linear::is_quiet`] on several lanes at once.
+    pub(crate) rest: State,
+    pub(crate) unit: [f64; 3],
     a: M3,
     /// Diffusion of S at unit noise scale, photons² per s.
     diffusion: f64,
