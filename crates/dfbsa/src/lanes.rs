@@ -91,18 +91,24 @@ pub fn simulate_lanes<D: Drive + ?Sized>(
             &mut on_step,
         )?;
     }
-    while lanes.iter().any(Option::is_some) {
-        for (l, slot) in lanes.iter().enumerate() {
-            if slot.is_none() {
-                batch.idle(l);
-            }
+    // Lanes without a run stay idle (the kernel leaves them alone) until the end.
+    for (l, slot) in lanes.iter().enumerate() {
+        if slot.is_none() {
+            batch.idle(l);
         }
+    }
+    let mut running = lanes.iter().filter(|s| s.is_some()).count();
+    while running > 0 {
         kernel(&mut batch, &opts.tol);
         // Steps the kernel completed itself, shown in the order they were taken.
         for l in 0..LANES {
             if batch.accepted[l] != 0 {
                 on_step(batch.job[l], &batch.accepted_step(l));
             }
+        }
+        // Most calls leave nothing to the driver (an OR over the lanes, which vectorises).
+        if batch.event.iter().fold(0, |a, &e| a | e) == EVENT_NONE {
+            continue;
         }
         for (l, slot) in lanes.iter_mut().enumerate() {
             if batch.event[l] == EVENT_NONE {
@@ -127,6 +133,10 @@ pub fn simulate_lanes<D: Drive + ?Sized>(
                     opts,
                     &mut on_step,
                 )?;
+                if slot.is_none() {
+                    batch.idle(l);
+                    running -= 1;
+                }
             }
         }
     }
