@@ -184,3 +184,80 @@ fn lanes_record_no_traces() {
     let e = simulate_lanes(vec![job], &opts, |_, _| {}).unwrap_err();
     assert!(e.to_string().contains("trace"), "{e}");
 }
+
+#[test]
+fn many_runs_of_every_kind_refill_the_lanes_and_match_the_one_laser_integrator() {
+    use dfbsa::noise::{Langevin, Stream, rng};
+    use dfbsa::{QuietSkip, Tolerances};
+    // 37 runs, more than two lane batches, so lanes take second and third runs: rectangular
+    // trains (the steps the kernel completes itself), Gaussian ones and Langevin noise (the
+    // steps the driver completes), with the array's settling skip at the end.
+    let n = 37;
+    let thr = 8784.7;
+    let inputs = standard_workload(n, 12, 1.0);
+    let trains: Vec<PulseTrain> = (0..n)
+        .map(|c| {
+            let shape = if c % 5 == 3 {
+                PulseShape::Gaussian
+            } else {
+                PulseShape::Rectangular
+            };
+            let amps: Vec<f64> = inputs.iter().map(|r| r[c] * thr).collect();
+            PulseTrain::multiplexed(shape, 100e-12, 5e-9, 0.0, &amps).unwrap()
+        })
+        .collect();
+    let segments = vec![(0.0, model(0.95))];
+    let t1 = 60e-9;
+    let opts = RunOptions {
+        tol: Tolerances {
+            quiet: Some(QuietSkip {
+                settle_at_end: Some(0.5),
+                ..QuietSkip::default()
+            }),
+            ..Tolerances::default()
+        },
+        ..RunOptions::default()
+    };
+    let noise =
+        |c: usize| (c % 7 == 5).then(|| Langevin::new(0.05, rng(3, c as u64, Stream::Langevin)));
+    let mut noises: Vec<Option<Langevin>> = (0..n).map(noise).collect();
+    let jobs = noises
+        .iter_mut()
+        .enumerate()
+        .map(|(c, lg)| Job {
+            segments: &segments,
+            y0: model(0.95).rest_state(),
+            t1,
+            drive: &trains[c],
+            noise: lg.as_mut(),
+        })
+        .collect();
+    let mut seen = vec![0usize; n];
+    let lanes = simulate_lanes(jobs, &opts, |i, _| seen[i] += 1).unwrap();
+    const { assert!(37 > 4 * LANES) };
+    let mut spikes = 0;
+    for c in 0..n {
+        let mut steps = 0;
+        let mut lg = noise(c);
+        let one = simulate_piecewise(
+            &segments,
+            model(0.95).rest_state(),
+            t1,
+            &trains[c],
+            &opts,
+            lg.as_mut(),
+            |_| steps += 1,
+        )
+        .unwrap();
+        let l = &lanes[c];
+        assert_eq!(l.stats, one.stats, "run {c}");
+        assert_eq!(seen[c], steps, "run {c}: steps observed");
+        assert_eq!(l.spikes.len(), one.spikes.len(), "run {c}");
+        for (a, b) in l.spikes.iter().zip(&one.spikes) {
+            assert!((a.time - b.time).abs() <= 1e-16, "run {c}: {a:?} {b:?}");
+            assert!((a.peak / b.peak - 1.0).abs() < 1e-9, "run {c}: {a:?} {b:?}");
+        }
+        spikes += one.spikes.len();
+    }
+    assert!(spikes > 100, "{spikes} spikes");
+}
