@@ -27,11 +27,12 @@ use crate::noise::Langevin;
 use crate::quiet::Linear;
 use crate::sim::{Record, RunOptions, RunResult, check_span};
 
-/// Lanes per group: eight f64 lanes fill one AVX-512 register (two AVX2 ones).
+/// Lanes per vector: eight f64 fill one AVX-512 register (two AVX2 ones). A batch of
+/// [`simulate_lanes`] holds two vectors.
 pub const LANES: usize = 8;
 
 /// Lanes per batch: two vectors of [`LANES`], so that the kernel has independent work to
-/// overlap (each `e^z − 1` is a chain of dependent multiply-adds). 1.04x faster than one
+/// overlap (each `e^z − 1` is a chain of dependent multiply-adds). About 1.07x faster than one
 /// vector on the standard workload (AVX-512, interleaved runs), same results.
 const WIDTH: usize = 2 * LANES;
 
