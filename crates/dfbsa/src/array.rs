@@ -288,7 +288,7 @@ impl LaserArray {
     }
 
     /// Every channel without traces on [`crate::lanes`]: groups of [`CHANNELS_PER_TASK`]
-    /// channels in parallel, each group `2 × LANES` at a time.
+    /// channels in parallel, each group [`LANES`] at a time.
     fn run_on_lanes(&self, inputs: &[Vec<f64>]) -> Result<Vec<ChannelOutput>> {
         let cfg = &self.config;
         let t_end = inputs.len() as f64 * cfg.period;
@@ -329,8 +329,8 @@ fn amplitudes(ch: &Channel, c: usize, u: impl Iterator<Item = f64>) -> Result<Ve
         .collect()
 }
 
-/// Channels per parallel task of [`LaserArray::run`]: two runs per lane of a batch, so a
-/// lane whose channel ends early takes another and the tail where lanes idle stays short.
+/// Channels per parallel task of [`LaserArray::run`]: four lane groups, so a lane whose
+/// channel ends early takes another and the tail where lanes idle stays short.
 const CHANNELS_PER_TASK: usize = 4 * LANES;
 
 /// Seed of calibration trial `trial`: apart from every run seed (SplitMix64 of both).

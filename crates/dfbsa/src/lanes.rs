@@ -1,7 +1,7 @@
 //! Many lasers integrated at once, one per SIMD lane.
 //!
 //! Every laser of an array obeys the same equations, so [`simulate_lanes`] runs up to
-//! `2 × LANES` of them side by side: each lane keeps its own time, step size, drive piece,
+//! [`LANES`] of them side by side: each lane keeps its own time, step size, drive piece,
 //! segment and noise stream and takes exactly the steps [`crate::integrate::Integrator`]
 //! would take for it alone (same step-size control, quiet skips, rejections and noise
 //! draws), but the arithmetic of an attempted step (the coefficients, the six `e^z − 1`, the
@@ -27,14 +27,10 @@ use crate::noise::Langevin;
 use crate::quiet::Linear;
 use crate::sim::{Record, RunOptions, RunResult, check_span};
 
-/// Lanes per vector: eight f64 fill one AVX-512 register (two AVX2 ones). A batch of
-/// [`simulate_lanes`] holds two vectors.
+/// Lanes per group: eight f64 lanes fill one AVX-512 register (two AVX2 ones). (Groups of
+/// two vectors ran the clean standard workload 1.07x faster, but the closed loop's noisy
+/// single-slot runs slower: more lanes idle while a task's last runs finish.)
 pub const LANES: usize = 8;
-
-/// Lanes per batch: two vectors of [`LANES`], so that the kernel has independent work to
-/// overlap (each `e^z − 1` is a chain of dependent multiply-adds). About 1.07x faster than one
-/// vector on the standard workload (AVX-512, interleaved runs), same results.
-const WIDTH: usize = 2 * LANES;
 
 /// One run for [`simulate_lanes`]: the arguments of [`crate::sim::simulate_piecewise`].
 pub struct Job<'a, D: Drive + ?Sized> {
@@ -51,7 +47,7 @@ pub struct Job<'a, D: Drive + ?Sized> {
 }
 
 /// Runs every job as [`crate::sim::simulate_piecewise`] would (spikes, end state and
-/// statistics; no traces: `opts.record` must be [`Record::None`]), `2 × LANES` at a time.
+/// statistics; no traces: `opts.record` must be [`Record::None`]), [`LANES`] at a time.
 /// `on_step(job, step)` sees every accepted step of every job, each job's in time order.
 pub fn simulate_lanes<D: Drive + ?Sized>(
     jobs: Vec<Job<'_, D>>,
@@ -68,7 +64,7 @@ pub fn simulate_lanes<D: Drive + ?Sized>(
         let t0 = job.segments.first().map_or(job.t1, |s| s.0);
         check_span(t0, job.t1)?;
     }
-    let kernel = pick_kernel();
+    let (kernel, kernel_math) = pick_kernel();
     let n = jobs.len();
     let mut results: Vec<Option<RunResult>> = (0..n).map(|_| None).collect();
     // A run without segments integrates nothing (as in simulate_piecewise).
@@ -84,7 +80,7 @@ pub fn simulate_lanes<D: Drive + ?Sized>(
         }
     }
     let mut queue = pending.into_iter();
-    let mut lanes: [Option<Lane<'_, D>>; WIDTH] = Default::default();
+    let mut lanes: [Option<Lane<'_, D>>; LANES] = Default::default();
     let mut batch = Batch::default();
     for (l, slot) in lanes.iter_mut().enumerate() {
         advance(
@@ -105,9 +101,32 @@ pub fn simulate_lanes<D: Drive + ?Sized>(
     }
     let mut running = lanes.iter().filter(|s| s.is_some()).count();
     while running > 0 {
+        if !batch.fast.iter().any(|&f| f != 0) {
+            // No fast lane (noisy runs, Gaussian pulses): the driver completes every step.
+            kernel_math(&mut batch, &opts.tol);
+            for (l, slot) in lanes.iter_mut().enumerate() {
+                if let Some(lane) = slot.as_mut() {
+                    lane.complete(&batch, l, &mut on_step)?;
+                    advance(
+                        slot,
+                        l,
+                        &mut queue,
+                        &mut results,
+                        &mut batch,
+                        opts,
+                        &mut on_step,
+                    )?;
+                    if slot.is_none() {
+                        batch.idle(l);
+                        running -= 1;
+                    }
+                }
+            }
+            continue;
+        }
         kernel(&mut batch, &opts.tol);
         // Steps the kernel completed itself, shown in the order they were taken.
-        for l in 0..WIDTH {
+        for l in 0..LANES {
             if batch.accepted[l] != 0 {
                 on_step(batch.job[l], &batch.accepted_step(l));
             }
@@ -121,7 +140,9 @@ pub fn simulate_lanes<D: Drive + ?Sized>(
                 continue;
             }
             if let Some(lane) = slot.as_mut() {
-                lane.pull(&batch, l);
+                if batch.fast[l] != 0 {
+                    lane.pull(&batch, l);
+                }
                 match batch.event[l] {
                     EVENT_COMPLETE => lane.complete(&batch, l, &mut on_step)?,
                     _ if batch.emitted[l] != 0 => lane.spikes.push(Spike {
@@ -359,18 +380,9 @@ impl<'a, D: Drive + ?Sized> Lane<'a, D> {
             b.set_consts(l, &self.consts);
             b.loaded[l] = Some((self.index, self.seg));
         }
-        b.job[l] = self.index;
-        b.t[l] = self.t;
-        b.hc[l] = self.h;
-        b.hits[l] = hits_limit as u64;
-        b.limit[l] = limit;
-        b.seg_end[l] = self.seg_end;
-        b.brk[l] = self.brk;
-        b.quiet_to[l] = self.quiet_to;
-        b.h_max[l] = self.h_max;
         // The kernel evaluates S_ext as `base`, or `amp` inside [start, start + width):
         // that is every piece of a rectangular train; other pieces and noisy runs take
-        // every step here.
+        // every step here, and the rest of the lane's state stays in the lane.
         let piece = match self.piece {
             Piece::Constant(v) => Some((0.0, 0.0, v, v)),
             Piece::Pulse {
@@ -381,8 +393,20 @@ impl<'a, D: Drive + ?Sized> Lane<'a, D> {
             } => Some((start, width, amplitude, 0.0)),
             _ => None,
         };
-        b.fast[l] = (piece.is_some() && self.job.noise.is_none()) as u64;
-        let (start, width, amp, base) = piece.unwrap_or_default();
+        let Some((start, width, amp, base)) = piece.filter(|_| self.job.noise.is_none()) else {
+            b.fast[l] = 0;
+            return;
+        };
+        b.fast[l] = 1;
+        b.job[l] = self.index;
+        b.t[l] = self.t;
+        b.hc[l] = self.h;
+        b.hits[l] = hits_limit as u64;
+        b.limit[l] = limit;
+        b.seg_end[l] = self.seg_end;
+        b.brk[l] = self.brk;
+        b.quiet_to[l] = self.quiet_to;
+        b.h_max[l] = self.h_max;
         b.p_start[l] = start;
         b.p_width[l] = width;
         b.p_amp[l] = amp;
@@ -415,7 +439,8 @@ impl<'a, D: Drive + ?Sized> Lane<'a, D> {
         b.rejected[l] = self.stats.rejected;
     }
 
-    /// Takes back what the kernel advanced in lane `l` (see [`Lane::load`]).
+    /// Takes back what the kernel advanced in lane `l` (see [`Lane::load`]; only for a lane
+    /// loaded as fast).
     #[inline(always)]
     fn pull(&mut self, b: &Batch, l: usize) {
         self.y = State {
@@ -501,9 +526,9 @@ impl<'a, D: Drive + ?Sized> Lane<'a, D> {
     }
 }
 
-type Lanes = [f64; WIDTH];
+type Lanes = [f64; LANES];
 /// Per-lane flags, 0 or 1: 64 bits wide like the numbers, so that loops over them vectorise.
-type Flags = [u64; WIDTH];
+type Flags = [u64; LANES];
 
 /// What the driver must do for a lane after a kernel call (in [`Batch::event`]): nothing
 /// (the kernel completed or rejected the step and loaded the next one); complete the step
@@ -549,9 +574,9 @@ struct Batch {
     shrink: Lanes,
     grow: Lanes,
     /// Whose constants (job, segment) each lane holds: they change only with the segment.
-    loaded: [Option<(usize, usize)>; WIDTH],
+    loaded: [Option<(usize, usize)>; LANES],
     /// The lane's job.
-    job: [usize; WIDTH],
+    job: [usize; LANES],
     /// The kernel may complete this lane's steps (see [`Lane::load`]).
     fast: Flags,
     /// The lane's time, carried step size, and whether the attempted step ends at `limit`.
@@ -586,8 +611,8 @@ struct Batch {
     d_peak_t: Lanes,
     d_thr: Lanes,
     d_rel: Lanes,
-    steps: [u64; WIDTH],
-    rejected: [u64; WIDTH],
+    steps: [u64; LANES],
+    rejected: [u64; LANES],
     /// Outputs for the driver: the step the kernel accepted (start, start state, S_ext at
     /// its end), the event, and whether the detector ended a spike.
     accepted: Flags,
@@ -596,7 +621,7 @@ struct Batch {
     y0_n2: Lanes,
     y0_s: Lanes,
     s_end: Lanes,
-    event: [u64; WIDTH],
+    event: [u64; LANES],
     emitted: Flags,
 }
 
@@ -652,16 +677,16 @@ impl Batch {
 /// which the compiler turns into one or two vector instructions (written as one loop with
 /// the per-lane logic, the same work stayed scalar). Masks are all ones or zero per lane.
 mod v {
-    use super::{Lanes, WIDTH};
+    use super::{LANES, Lanes};
 
-    pub(super) type Mask = [u64; WIDTH];
+    pub(super) type Mask = [u64; LANES];
 
     macro_rules! lanewise {
         ($name:ident, $t:ty, |$($x:ident: $xt:ty),*| $body:expr) => {
             #[inline(always)]
             pub(super) fn $name($($x: $xt),*) -> $t {
-                let mut out = [Default::default(); WIDTH];
-                for l in 0..WIDTH {
+                let mut out = [Default::default(); LANES];
+                for l in 0..LANES {
                     out[l] = {
                         $(let $x = $x[l];)*
                         $body
@@ -679,7 +704,7 @@ mod v {
 
     lanewise!(lt, Mask, |a: Lanes, b: Lanes| m(a < b));
     lanewise!(le, Mask, |a: Lanes, b: Lanes| m(a <= b));
-    lanewise!(nonzero, Mask, |a: [u64; WIDTH]| m(a != 0));
+    lanewise!(nonzero, Mask, |a: [u64; LANES]| m(a != 0));
     lanewise!(finite, Mask, |a: Lanes| m(a.is_finite()));
     lanewise!(and, Mask, |a: Mask, b: Mask| a & b);
     lanewise!(or, Mask, |a: Mask, b: Mask| a | b);
@@ -690,11 +715,11 @@ mod v {
     ));
     lanewise!(
         select_u,
-        [u64; WIDTH],
-        |c: Mask, a: [u64; WIDTH], b: [u64; WIDTH]| (a & c) | (b & !c)
+        [u64; LANES],
+        |c: Mask, a: [u64; LANES], b: [u64; LANES]| (a & c) | (b & !c)
     );
-    lanewise!(bit, [u64; WIDTH], |c: Mask| c & 1);
-    lanewise!(add_u, [u64; WIDTH], |a: [u64; WIDTH], b: [u64; WIDTH]| a
+    lanewise!(bit, [u64; LANES], |c: Mask| c & 1);
+    lanewise!(add_u, [u64; LANES], |a: [u64; LANES], b: [u64; LANES]| a
         + b);
     lanewise!(add, Lanes, |a: Lanes, b: Lanes| a + b);
     lanewise!(sub, Lanes, |a: Lanes, b: Lanes| a - b);
@@ -714,7 +739,7 @@ mod v {
 #[inline(always)]
 fn piece_s_ext(b: &Batch, t: &Lanes) -> Lanes {
     let dt = v::sub(*t, b.p_start);
-    let inside = v::and(v::le([0.0; WIDTH], dt), v::lt(dt, b.p_width));
+    let inside = v::and(v::le([0.0; LANES], dt), v::lt(dt, b.p_width));
     v::select(inside, b.p_amp, b.p_base)
 }
 
@@ -725,12 +750,12 @@ fn complete_all(b: &mut Batch) {
     use v::*;
     let (t, h, err) = (b.t, b.h, b.err);
     // !err.is_finite() || err > 1.0
-    let reject = or(not(finite(err)), lt([1.0; WIDTH], err));
+    let reject = or(not(finite(err)), lt([1.0; LANES], err));
     let h_rejected = mul(h, b.shrink);
     // Steps ending on their limit, and step-size collapse, are the driver's.
     let pre = or(
         or(not(nonzero(b.fast)), andnot(nonzero(b.hits), reject)),
-        and(reject, lt(h_rejected, [1e-20; WIDTH])),
+        and(reject, lt(h_rejected, [1e-20; LANES])),
     );
     let acc = andnot(not(pre), reject);
     let rej = andnot(reject, pre);
@@ -785,7 +810,7 @@ fn complete_all(b: &mut Batch) {
     );
     let post = or(or(leaves, quiet), emitted);
     let h_capped = min(hc, b.h_max);
-    let hits = lt(sub(limit, add(t1, h_capped)), [1e-17; WIDTH]);
+    let hits = lt(sub(limit, add(t1, h_capped)), [1e-17; LANES]);
     let h_next = select(hits, sub(limit, t1), h_capped);
     b.t = t1;
     b.hc = hc;
@@ -804,8 +829,8 @@ fn complete_all(b: &mut Batch) {
     b.s_end = s_end;
     b.event = select_u(
         pre,
-        [EVENT_COMPLETE; WIDTH],
-        select_u(post, [EVENT_PREPARE; WIDTH], [EVENT_NONE; WIDTH]),
+        [EVENT_COMPLETE; LANES],
+        select_u(post, [EVENT_PREPARE; LANES], [EVENT_NONE; LANES]),
     );
 }
 
@@ -819,8 +844,8 @@ fn phi1(e: f64, z: f64) -> f64 {
 /// first-order steps, midpoint coefficients, the second-order step and the error norm, in
 /// the same operations and order as there.
 #[inline(always)]
-fn step_all(b: &mut Batch, tol: &Tolerances) {
-    for l in 0..WIDTH {
+fn step_all<const COMPLETE: bool>(b: &mut Batch, tol: &Tolerances) {
+    for l in 0..LANES {
         let (n1, n2, s, h) = (b.n1[l], b.n2[l], b.s[l], b.h[l]);
         let (its, c1v, c2v) = (b.inv_tau_s[l], b.c1v[l], b.c2v[l]);
         // Yamada::coeffs at the start.
@@ -889,42 +914,55 @@ fn step_all(b: &mut Batch, tol: &Tolerances) {
         b.y0_n2[l] = n2;
         b.y0_s[l] = s;
     }
-    complete_all(b);
+    if COMPLETE {
+        complete_all(b);
+    }
 }
 
-fn step_plain(b: &mut Batch, tol: &Tolerances) {
-    step_all(b, tol)
+fn step_plain<const COMPLETE: bool>(b: &mut Batch, tol: &Tolerances) {
+    step_all::<COMPLETE>(b, tol)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,fma")]
-fn step_avx512(b: &mut Batch, tol: &Tolerances) {
-    step_all(b, tol)
+fn step_avx512<const COMPLETE: bool>(b: &mut Batch, tol: &Tolerances) {
+    step_all::<COMPLETE>(b, tol)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-fn step_avx2(b: &mut Batch, tol: &Tolerances) {
-    step_all(b, tol)
+fn step_avx2<const COMPLETE: bool>(b: &mut Batch, tol: &Tolerances) {
+    step_all::<COMPLETE>(b, tol)
 }
 
-/// The widest kernel this CPU runs. All three give the same bits: Rust never contracts
-/// a·b + c, and the only fused operations are `exp_m1`'s explicit, exactly rounded
-/// `mul_add`s (a library call on the plain kernel, which only CPUs without FMA units use).
-fn pick_kernel() -> fn(&mut Batch, &Tolerances) {
+type Kernel = fn(&mut Batch, &Tolerances);
+
+/// The widest kernel this CPU runs, with and without [`complete_all`] (the second for
+/// batches without a fast lane, where the driver completes every step and reads only the
+/// step's results). All give the same
+/// bits: Rust never contracts a·b + c, and the only fused operations are `exp_m1`'s
+/// explicit, exactly rounded `mul_add`s (a library call on the plain kernel, which only
+/// CPUs without FMA units use).
+fn pick_kernel() -> (Kernel, Kernel) {
     #[cfg(target_arch = "x86_64")]
     {
         if std::arch::is_x86_feature_detected!("avx512f")
             && std::arch::is_x86_feature_detected!("fma")
         {
             // SAFETY: the CPU has AVX-512F and FMA (checked on the line above).
-            return |b, t| unsafe { step_avx512(b, t) };
+            return (
+                |b, t| unsafe { step_avx512::<true>(b, t) },
+                |b, t| unsafe { step_avx512::<false>(b, t) },
+            );
         }
         if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
         {
             // SAFETY: the CPU has AVX2 and FMA (checked on the line above).
-            return |b, t| unsafe { step_avx2(b, t) };
+            return (
+                |b, t| unsafe { step_avx2::<true>(b, t) },
+                |b, t| unsafe { step_avx2::<false>(b, t) },
+            );
         }
     }
-    step_plain
+    (step_plain::<true>, step_plain::<false>)
 }

@@ -178,6 +178,8 @@ impl Langevin {
     }
 
     /// Adds one step's noise to `y`.
+    // Inline: called on every step of a noisy run, from the lanes' driver too.
+    #[inline]
     pub fn kick(&mut self, model: &Yamada, y: &mut State, h: f64) {
         let var = 2.0 * model.spontaneous_rate(y.n1) * (y.s + 1.0) * h;
         y.s = (y.s + self.scale * var.sqrt() * normal(&mut self.rng)).abs();

@@ -189,7 +189,7 @@ fn lanes_record_no_traces() {
 fn many_runs_of_every_kind_refill_the_lanes_and_match_the_one_laser_integrator() {
     use dfbsa::noise::{Langevin, Stream, rng};
     use dfbsa::{QuietSkip, Tolerances};
-    // 37 runs, more than two lane batches, so lanes take second and third runs: rectangular
+    // 37 runs, more than four lane groups, so every lane takes several: rectangular
     // trains (the steps the kernel completes itself), Gaussian ones and Langevin noise (the
     // steps the driver completes), with the array's settling skip at the end.
     let n = 37;
