@@ -50,8 +50,8 @@ pub(crate) fn exp_m1(z: f64) -> f64 {
     let q = p * r;
     let two_k = f64::from_bits(((ki + 1023) as u64) << 52);
     let v = two_k * q + (two_k - 1.0);
-    let v = if z > 709.0 { f64::INFINITY } else { v };
-    if z.is_nan() { z } else { v }
+    // A NaN z needs no test of its own: it made x, r and so v NaN.
+    if z > 709.0 { f64::INFINITY } else { v }
 }
 
 #[cfg(test)]
