@@ -325,32 +325,25 @@ pub(crate) fn ray_disc(o: Vec2, d: Vec2, r: f64) -> Option<f64> {
 /// `atan2` to within about 1e-5 rad, several times faster than the exact one.
 ///
 /// Used only to choose which LiDAR rays can hit a shape (with a one-ray margin), never
-/// for a reading itself.
-#[inline]
+/// for a reading itself. Written with selects, not branches, so that it vectorises in
+/// [`crate::cull`]'s loop over shapes.
+#[inline(always)]
 pub(crate) fn fast_atan2(y: f64, x: f64) -> f64 {
     use std::f64::consts::{FRAC_PI_2, PI};
     let (ax, ay) = (x.abs(), y.abs());
-    if ax == 0.0 && ay == 0.0 {
-        return 0.0;
-    }
-    let (num, den, swap) = if ay > ax {
-        (ax, ay, true)
-    } else {
-        (ay, ax, false)
-    };
+    let swap = ay > ax;
+    let (num, den) = if swap { (ax, ay) } else { (ay, ax) };
     let z = num / den;
     let z2 = z * z;
     // Minimax polynomial for atan on [0, 1].
-    let mut a = z
+    let a = z
         * (0.999_866_0
             + z2 * (-0.330_299_5 + z2 * (0.180_141_0 + z2 * (-0.085_133_0 + z2 * 0.020_835_1))));
-    if swap {
-        a = FRAC_PI_2 - a;
-    }
-    if x < 0.0 {
-        a = PI - a;
-    }
-    if y < 0.0 { -a } else { a }
+    let a = if swap { FRAC_PI_2 - a } else { a };
+    let a = if x < 0.0 { PI - a } else { a };
+    let a = if y < 0.0 { -a } else { a };
+    // 0/0 above: the origin's angle is taken as 0.
+    if ax == 0.0 && ay == 0.0 { 0.0 } else { a }
 }
 
 #[cfg(test)]

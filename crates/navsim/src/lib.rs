@@ -25,6 +25,7 @@
 pub mod barn;
 pub mod baseline;
 mod broad;
+mod cull;
 mod dynamic;
 mod env;
 pub mod episode;

@@ -14,7 +14,8 @@
 //! each ray test only the shapes in the cells it crosses before its first hit. Both give
 //! the bits of testing every ray against every shape ([`BroadPhase::BruteForce`]).
 
-use crate::geometry::{Shape, Vec2, fast_atan2, shape_hit, wrap_angle};
+use crate::cull::Cull;
+use crate::geometry::{Shape, Vec2, shape_hit};
 use crate::rays;
 use crate::robot::Pose;
 use crate::scenario::LidarSpec;
@@ -37,10 +38,6 @@ fn ceil_small(x: f64) -> f64 {
     let t = x as i64 as f64;
     if t < x { t + 1.0 } else { t }
 }
-
-/// Slack (m) of the test that skips shapes behind the robot: far above the rounding of a
-/// dot product, so a shape that could be hit is never skipped.
-const CULL_MARGIN: f64 = 1e-9;
 
 /// The smaller of `m` and `r`, ignoring a NaN `r` as [`f64::min`] does, in one compare
 /// (`m` is never NaN in the folds that use it: they start from +∞).
@@ -77,6 +74,8 @@ pub struct Lidar {
     /// Angle between neighbouring rays (rad), and its reciprocal.
     step: f64,
     inv_step: f64,
+    /// Scratch: the angles of the shapes of a scan.
+    cull: Cull,
 }
 
 impl Lidar {
@@ -98,6 +97,7 @@ impl Lidar {
             inv_y: vec![0.0; spec.rays],
             step: fov / spec.rays as f64,
             inv_step: spec.rays as f64 / fov,
+            cull: Cull::default(),
         };
         (l.rel_x, l.rel_y) = (0..spec.rays)
             .map(|i| {
@@ -215,17 +215,9 @@ impl Lidar {
         } else if let Some(g) = grid {
             // The few shapes outside the grid first: their hits tighten the walk's exit.
             if !walls_done {
-                for shape in world.boundary_shapes() {
-                    if !self.behind(shape, p, heading) {
-                        self.cast_shape(shape, p, pose.yaw, out);
-                    }
-                }
+                self.cast_shapes(world.boundary_shapes(), p, pose.yaw, heading, out);
             }
-            for shape in world.unbinned_shapes() {
-                if !self.behind(shape, p, heading) {
-                    self.cast_shape(shape, p, pose.yaw, out);
-                }
-            }
+            self.cast_shapes(world.unbinned_shapes(), p, pose.yaw, heading, out);
             let shapes = world.shapes();
             for (i, o) in out.iter_mut().enumerate() {
                 let (d, inv) = self.ray(i);
@@ -234,13 +226,7 @@ impl Lidar {
                 });
             }
         } else {
-            // In any order: a reading is the least hit, and the kernels have no early exit
-            // that an order could feed.
-            for shape in rest {
-                if !self.behind(shape, p, heading) {
-                    self.cast_shape(shape, p, pose.yaw, out);
-                }
-            }
+            self.cast_shapes(rest, p, pose.yaw, heading, out);
         }
         if let Some(g) = world.grid() {
             for (i, o) in out.iter_mut().enumerate() {
@@ -276,89 +262,59 @@ impl Lidar {
         )
     }
 
-    /// Whether `shape` lies wholly behind the robot at `p` facing `heading`, out of reach of
-    /// a field of view of at most 180°: every ray then points into the half-plane ahead
-    /// (its angle from the heading is below 90° by half a ray at least). Only a quick
-    /// skip: whatever it lets through, [`Lidar::cast_shape`] culls exactly.
+    /// Tests `shapes` against the rays that can reach them (the same exact tests as
+    /// [`shape_hit`], on fewer rays, run by the kernels of [`crate::rays`]), in any order:
+    /// a reading is the least hit, and the kernels have no early exit an order could feed.
     #[inline(always)]
-    fn behind(&self, shape: &Shape, p: Vec2, heading: Vec2) -> bool {
-        self.fov <= PI && (shape.center() - p).dot(heading) < -shape.bounding_radius() - CULL_MARGIN
-    }
-
-    /// Tests one shape against the rays that can reach it (the same exact tests as
-    /// [`shape_hit`], on fewer rays, run by the kernels of [`crate::rays`]).
-    #[inline(always)]
-    fn cast_shape(&self, shape: &Shape, p: Vec2, yaw: f64, out: &mut [f64]) {
-        let to_c = shape.center() - p;
-        let dist = to_c.norm();
-        if dist - shape.bounding_radius() > self.range_max {
-            return;
-        }
-        match shape {
-            Shape::Rect(r) => {
-                let o = r.to_local(p);
-                // Seen from outside, a convex shape spans less than π around the
-                // direction to its centre, so corner angles relative to it never wrap;
-                // the two outline corners bound the others.
-                // (A `match`, not `Option::map`: a closure would be compiled apart, without
-                // the caller's vector width.)
-                let span = match r.silhouette(o) {
-                    Some(corners) => {
-                        let (mut lo, mut hi) = (0.0f64, 0.0f64);
-                        for q in corners {
-                            let q = q - p;
-                            let a = fast_atan2(to_c.cross(q), to_c.dot(q));
-                            lo = lo.min(a);
-                            hi = hi.max(a);
+    fn cast_shapes(&mut self, shapes: &[Shape], p: Vec2, yaw: f64, heading: Vec2, out: &mut [f64]) {
+        let mut cull = std::mem::take(&mut self.cull);
+        cull.run(shapes, p, yaw, heading, self.fov, self.range_max);
+        for (k, shape) in shapes.iter().enumerate() {
+            if cull.skip[k] {
+                continue;
+            }
+            let runs = if cull.every[k] {
+                [(0, self.rays), (0, 0), (0, 0)]
+            } else {
+                self.rays_in(cull.lo[k], cull.hi[k])
+            };
+            match shape {
+                Shape::Rect(r) => {
+                    let o = r.to_local(p);
+                    let axis_aligned = r.is_axis_aligned();
+                    for (from, to) in runs {
+                        let out = &mut out[from..to];
+                        if axis_aligned {
+                            let (ix, iy) = (&self.inv_x[from..to], &self.inv_y[from..to]);
+                            rays::rect_axis(o, r.half, ix, iy, out);
+                        } else {
+                            let (dx, dy) = (&self.dir_x[from..to], &self.dir_y[from..to]);
+                            rays::rect_turned(o, r.cos_sin(), r.half, dx, dy, out);
                         }
-                        Some((lo, hi))
-                    }
-                    None => None,
-                };
-                let half = r.half;
-                let axis_aligned = r.is_axis_aligned();
-                for (from, to) in self.rays_in(span, to_c, yaw) {
-                    let out = &mut out[from..to];
-                    if axis_aligned {
-                        let (ix, iy) = (&self.inv_x[from..to], &self.inv_y[from..to]);
-                        rays::rect_axis(o, half, ix, iy, out);
-                    } else {
-                        let (dx, dy) = (&self.dir_x[from..to], &self.dir_y[from..to]);
-                        rays::rect_turned(o, r.cos_sin(), half, dx, dy, out);
                     }
                 }
-            }
-            Shape::Disc(d) => {
-                let span = if dist > d.radius {
-                    let h = fast_atan2(d.radius, (dist * dist - d.radius * d.radius).sqrt());
-                    Some((-h, h))
-                } else {
-                    None
-                };
-                let o = p - d.center;
-                for (from, to) in self.rays_in(span, to_c, yaw) {
-                    let (dx, dy) = (&self.dir_x[from..to], &self.dir_y[from..to]);
-                    rays::disc(o, d.radius, dx, dy, &mut out[from..to]);
+                Shape::Disc(d) => {
+                    let o = p - d.center;
+                    for (from, to) in runs {
+                        let (dx, dy) = (&self.dir_x[from..to], &self.dir_y[from..to]);
+                        rays::disc(o, d.radius, dx, dy, &mut out[from..to]);
+                    }
                 }
             }
         }
+        self.cull = cull;
     }
 
-    /// The runs of rays `from..to` whose directions lie within `span` (angles relative to
-    /// the direction `to_c`; `None` = every ray), with one ray of margin on each side: at
-    /// most three, one per turn of the angle, empty runs being `(0, 0)`.
+    /// The runs of rays `from..to` whose directions lie within the angles `lo..hi` from the
+    /// heading (either end may lie past ±π), with one ray of margin on each side: at most
+    /// three, one per turn of the angle, empty runs being `(0, 0)`.
     #[inline(always)]
-    fn rays_in(&self, span: Option<(f64, f64)>, to_c: Vec2, yaw: f64) -> [(usize, usize); 3] {
-        let every = [(0, self.rays), (0, 0), (0, 0)];
-        let Some((lo, hi)) = span else {
-            return every;
-        };
-        let centre = wrap_angle(fast_atan2(to_c.y, to_c.x) - yaw);
+    fn rays_in(&self, lo: f64, hi: f64) -> [(usize, usize); 3] {
         let (step, inv_step) = (self.step, self.inv_step);
         let n = self.rays as f64;
         let mut runs = [(0, 0); 3];
         for (run, shift) in runs.iter_mut().zip([-TAU, 0.0, TAU]) {
-            let (a, b) = (centre + lo + shift, centre + hi + shift);
+            let (a, b) = (lo + shift, hi + shift);
             if b < -PI - step || a > PI + step {
                 continue;
             }
@@ -370,7 +326,7 @@ impl Lidar {
             );
             if !(x.abs() < 1e15 && y.abs() < 1e15) {
                 // Not a usable angle (a non-finite pose): test every ray.
-                return every;
+                return [(0, self.rays), (0, 0), (0, 0)];
             }
             let first = ceil_small(x) - 1.0;
             let last = floor_small(y) + 1.0;

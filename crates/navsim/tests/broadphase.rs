@@ -43,10 +43,10 @@ fn ob() -> impl Strategy<Value = Ob> {
     ]
 }
 
-fn toml(obs: &[Ob], walls: bool, rays: usize, range_max: f64) -> String {
+fn toml(obs: &[Ob], walls: bool, rays: usize, range_max: f64, fov_deg: f64) -> String {
     let mut s = format!(
         "[world]\nwidth = 10.0\nheight = 10.0\nboundary_walls = {walls}\n\
-         [lidar]\nrays = {rays}\nsectors = 1\nrange_max = {range_max}\nrange_min = 0.0\n"
+         [lidar]\nrays = {rays}\nsectors = 1\nrange_max = {range_max}\nrange_min = 0.0\nfov_deg = {fov_deg}\n"
     );
     for o in obs {
         s += &match o {
@@ -108,10 +108,13 @@ proptest! {
         walls in any::<bool>(),
         rays in prop_oneof![Just(1usize), Just(3), Just(8), Just(180), 2usize..400],
         range_max in prop_oneof![Just(10.0f64), Just(3.0), 0.5f64..20.0],
+        // 180° and below skip shapes behind the robot; wider fields test every direction.
+        fov_deg in prop_oneof![Just(180.0f64), Just(360.0), Just(90.0), 1.0f64..360.0],
         poses in prop::collection::vec(pose(60), 1..8),
+        turns in prop_oneof![Just(0.0f64), -3.0f64..3.0],
         limits in prop::collection::vec(prop_oneof![0.0f64..2.0, Just(0.2), Just(f64::INFINITY)], 1..4),
     ) {
-        let s = Scenario::from_toml(&toml(&obs, walls, rays, range_max), "<prop>", None).unwrap();
+        let s = Scenario::from_toml(&toml(&obs, walls, rays, range_max, fov_deg), "<prop>", None).unwrap();
         let lidar = Lidar::new(&s.spec.lidar);
         let brute = world_with(&s, BroadPhase::BruteForce);
         let others = [BroadPhase::Grid, BroadPhase::Culled, BroadPhase::Auto]
@@ -123,7 +126,10 @@ proptest! {
                 Some(Ob::Wall(a, b, _)) => ((a[0] + b[0]) / 2.0, (a[1] + b[1]) / 2.0),
                 None => (x, y),
             };
-            let p = Pose::new(x, y, yaw);
+            // A pose's yaw is wrapped to [−π, π] by `Pose::new`, but the field is public:
+            // whole turns added to it must change nothing but rounding.
+            let p = Pose { yaw: yaw + (turns * 10.0).round() * std::f64::consts::TAU, ..Pose::new(x, y, yaw) };
+            let yaw = p.yaw;
             let want = scan(&lidar, &brute, p);
             for w in &others {
                 prop_assert_eq!(bits(&scan(&lidar, w, p)), bits(&want), "{:?} at {:?}", w.broad_phase(), p);
