@@ -426,4 +426,57 @@ mod tests {
             }
         }
     }
+
+    #[test]
+    fn the_committed_grids_load_and_the_200k_grid_reuses_the_pilot() {
+        let root = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../configs"));
+        let grids = [
+            "ablation-table2.toml",
+            "ablation-lidar-clamp.toml",
+            "ablation-pilot.toml",
+            "table2-200k.toml",
+            "table2-200k-clamp.toml",
+        ];
+        let loaded: Vec<Grid> = grids
+            .iter()
+            .map(|g| {
+                // `parse`, not `load`: scenario paths are relative to the repository root,
+                // not to this test's working directory.
+                let path = root.join(g);
+                let text = std::fs::read_to_string(&path).unwrap();
+                parse(&text, &path).unwrap_or_else(|e| panic!("{g}: {e}"))
+            })
+            .collect();
+        let (pilot, full, clamp) = (&loaded[2], &loaded[3], &loaded[4]);
+        assert_eq!(full.seeds, vec![0, 1, 2, 3, 4]);
+        assert_eq!(full.settings.len(), 7);
+        // Seed 0 of every setting is the pilot's run, key for key, so its folder can be
+        // reused; the clamp grid differs from it in the LiDAR input alone.
+        let seed0 = |g: &Grid| {
+            g.expand(Path::new("/out"))
+                .into_iter()
+                .filter(|r| r.seed == 0)
+        };
+        for (a, b) in seed0(pilot).zip(seed0(full)) {
+            assert_eq!(a.setting, b.setting);
+            assert_eq!(
+                a.config.to_toml_string(),
+                b.config.to_toml_string(),
+                "{}",
+                a.setting
+            );
+        }
+        for (a, b) in seed0(full).zip(seed0(clamp)) {
+            assert_eq!(format!("{}-clamp", a.setting), b.setting);
+            let mut unclamped = b.config.clone();
+            unclamped.lidar_clip = a.config.lidar_clip;
+            assert_eq!(
+                a.config.to_toml_string(),
+                unclamped.to_toml_string(),
+                "{}",
+                a.setting
+            );
+            assert_eq!((a.config.lidar_clip, b.config.lidar_clip), (0.0, 2.0));
+        }
+    }
 }
