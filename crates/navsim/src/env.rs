@@ -8,7 +8,7 @@
 use crate::error::NavError;
 use crate::geometry::{Vec2, wrap_angle};
 use crate::lidar::Lidar;
-use crate::robot::{Pose, action_to_velocity, integrate};
+use crate::robot::{Pose, action_to_velocity, integrate_turning};
 use crate::scenario::Scenario;
 use crate::world::{BroadPhase, World};
 use rand::{Rng, SeedableRng};
@@ -63,6 +63,8 @@ pub struct Env {
     lidar: Lidar,
     rng: ChaCha8Rng,
     pose: Pose,
+    /// `pose.yaw.sin_cos()`, carried from step to step.
+    trig: (f64, f64),
     goal: Vec2,
     v: f64,
     w: f64,
@@ -86,6 +88,7 @@ impl Env {
             lidar,
             rng: ChaCha8Rng::seed_from_u64(seed),
             pose: Pose::default(),
+            trig: (0.0, 1.0),
             goal: Vec2::default(),
             v: 0.0,
             w: 0.0,
@@ -227,6 +230,7 @@ impl Env {
             )?;
         }
         self.pose = start;
+        self.trig = start.yaw.sin_cos();
         self.goal = goal;
         self.v = 0.0;
         self.w = 0.0;
@@ -286,7 +290,7 @@ impl Env {
     pub fn step(&mut self, action: [f64; 2]) -> StepOutcome {
         let robot = &self.scenario.spec.robot;
         let (v, w) = action_to_velocity(action);
-        self.pose = integrate(self.pose, v, w, robot.dt);
+        (self.pose, self.trig) = integrate_turning(self.pose, self.trig, v, w, robot.dt);
         self.v = v;
         self.w = w;
         self.steps += 1;
@@ -325,8 +329,13 @@ impl Env {
 
     /// Scans and fills the observation.
     fn observe(&mut self) {
-        self.lidar
-            .scan(&self.world, self.pose, &mut self.rng, &mut self.readings);
+        self.lidar.scan_facing(
+            &self.world,
+            self.pose,
+            self.trig,
+            &mut self.rng,
+            &mut self.readings,
+        );
         let s = self.lidar.sectors;
         self.lidar
             .reduce_sectors(&self.readings, &mut self.obs[..s]);

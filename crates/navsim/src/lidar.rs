@@ -115,6 +115,18 @@ impl Lidar {
 
     /// Casts every ray from `pose` into `world`, writing the clipped readings to `out`.
     pub fn scan(&mut self, world: &World, pose: Pose, rng: &mut impl Rng, out: &mut [f64]) {
+        self.scan_facing(world, pose, pose.yaw.sin_cos(), rng, out);
+    }
+
+    /// [`Lidar::scan`] given `pose.yaw.sin_cos()` (the episode has it already).
+    pub(crate) fn scan_facing(
+        &mut self,
+        world: &World,
+        pose: Pose,
+        trig: (f64, f64),
+        rng: &mut impl Rng,
+        out: &mut [f64],
+    ) {
         assert_eq!(out.len(), self.rays, "one reading per ray");
         // The same code compiled for the widest vectors the CPU has: the per-ray loops are
         // branch-free and vectorise, and every width gives the same bits (see `rays`).
@@ -122,14 +134,14 @@ impl Lidar {
         {
             if std::arch::is_x86_feature_detected!("avx512f") {
                 // SAFETY: the CPU has AVX-512F (checked on the line above).
-                return unsafe { self.scan_avx512(world, pose, rng, out) };
+                return unsafe { self.scan_avx512(world, pose, trig, rng, out) };
             }
             if std::arch::is_x86_feature_detected!("avx2") {
                 // SAFETY: the CPU has AVX2 (checked on the line above).
-                return unsafe { self.scan_avx2(world, pose, rng, out) };
+                return unsafe { self.scan_avx2(world, pose, trig, rng, out) };
             }
         }
-        self.scan_any(world, pose, rng, out);
+        self.scan_any(world, pose, trig, rng, out);
     }
 
     #[cfg(target_arch = "x86_64")]
@@ -138,23 +150,37 @@ impl Lidar {
         &mut self,
         world: &World,
         pose: Pose,
+        trig: (f64, f64),
         rng: &mut impl Rng,
         out: &mut [f64],
     ) {
-        self.scan_any(world, pose, rng, out);
+        self.scan_any(world, pose, trig, rng, out);
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    unsafe fn scan_avx2(&mut self, world: &World, pose: Pose, rng: &mut impl Rng, out: &mut [f64]) {
-        self.scan_any(world, pose, rng, out);
+    unsafe fn scan_avx2(
+        &mut self,
+        world: &World,
+        pose: Pose,
+        trig: (f64, f64),
+        rng: &mut impl Rng,
+        out: &mut [f64],
+    ) {
+        self.scan_any(world, pose, trig, rng, out);
     }
 
     /// The scan itself, inlined into each of the variants above.
     #[inline(always)]
-    fn scan_any(&mut self, world: &World, pose: Pose, rng: &mut impl Rng, out: &mut [f64]) {
+    fn scan_any(
+        &mut self,
+        world: &World,
+        pose: Pose,
+        (s, c): (f64, f64),
+        rng: &mut impl Rng,
+        out: &mut [f64],
+    ) {
         let p = pose.position();
-        let (s, c) = pose.yaw.sin_cos();
         let heading = Vec2::new(c, s);
         for ((((dx, dy), ix), iy), (&rx, &ry)) in self
             .dir_x

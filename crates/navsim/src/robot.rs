@@ -47,19 +47,37 @@ pub fn action_to_velocity(a: [f64; 2]) -> (f64, f64) {
 /// Integrates the unicycle `ẋ = v cos θ, ẏ = v sin θ, θ̇ = ω` exactly over `dt`
 /// (a circular arc when ω ≠ 0, a straight line otherwise).
 pub fn integrate(p: Pose, v: f64, w: f64, dt: f64) -> Pose {
+    integrate_turning(p, p.yaw.sin_cos(), v, w, dt).0
+}
+
+/// [`integrate`] given the sine and cosine of `p.yaw`, returning those of the new yaw too:
+/// a step's sines and cosines then cost one `sin_cos` instead of three (the old yaw's was
+/// the last step's new one, and the LiDAR wants the new one). Same bits as [`integrate`].
+pub(crate) fn integrate_turning(
+    p: Pose,
+    (sin, cos): (f64, f64),
+    v: f64,
+    w: f64,
+    dt: f64,
+) -> (Pose, (f64, f64)) {
     let th1 = p.yaw + w * dt;
+    let (sin1, cos1) = th1.sin_cos();
     let (x, y) = if w.abs() > 1e-9 {
         let r = v / w;
-        (
-            p.x + r * (th1.sin() - p.yaw.sin()),
-            p.y + r * (p.yaw.cos() - th1.cos()),
-        )
+        (p.x + r * (sin1 - sin), p.y + r * (cos - cos1))
     } else {
         // Second-order term keeps the tiny-ω limit continuous with the arc.
         let th_mid = p.yaw + 0.5 * w * dt;
         (p.x + v * dt * th_mid.cos(), p.y + v * dt * th_mid.sin())
     };
-    Pose::new(x, y, th1)
+    let pose = Pose::new(x, y, th1);
+    // Wrapping changed the angle only when it left [−π, π]: then its own sine and cosine.
+    let trig = if pose.yaw.to_bits() == th1.to_bits() {
+        (sin1, cos1)
+    } else {
+        pose.yaw.sin_cos()
+    };
+    (pose, trig)
 }
 
 #[cfg(test)]
@@ -91,6 +109,25 @@ mod tests {
         // p + (v/ω)(−sin θ, cos θ), here to the robot's right since ω < 0.
         let c = (0.3 + 1.6 * 1.0f64.sin(), -0.2 - 1.6 * 1.0f64.cos());
         assert!(((q.x - c.0).hypot(q.y - c.1) - 1.6).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_carried_sines_are_those_of_the_yaw() {
+        let mut p = Pose::new(0.3, -0.2, 3.0);
+        let mut trig = p.yaw.sin_cos();
+        for k in 0..200 {
+            let w = [1.0, -0.7, 0.0, 1e-10][k % 4];
+            let (q, t) = integrate_turning(p, trig, 0.6, w, 0.1);
+            let want = integrate(p, 0.6, w, 0.1);
+            assert_eq!(
+                (q.x.to_bits(), q.y.to_bits()),
+                (want.x.to_bits(), want.y.to_bits())
+            );
+            assert_eq!(q.yaw.to_bits(), want.yaw.to_bits());
+            let (s, c) = q.yaw.sin_cos();
+            assert_eq!((t.0.to_bits(), t.1.to_bits()), (s.to_bits(), c.to_bits()));
+            (p, trig) = (q, t);
+        }
     }
 
     #[test]
