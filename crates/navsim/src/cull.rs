@@ -7,7 +7,8 @@
 //! twenty shapes; here the arithmetic runs along arrays, one shape per vector lane, with
 //! its branches turned into selects.
 
-use crate::geometry::{Shape, Vec2, fast_atan2};
+use crate::geometry::{Vec2, fast_atan2};
+use crate::table::Columns;
 use std::f64::consts::{PI, TAU};
 
 /// Slack (m) of the test that skips shapes behind the robot: far above the rounding of a
@@ -17,16 +18,6 @@ const BEHIND_MARGIN: f64 = 1e-9;
 /// The angles of one scan's shapes, seen from the robot.
 #[derive(Clone, Debug, Default)]
 pub(crate) struct Cull {
-    // The shapes as arrays: centre, half extents (a disc's radius in `hx`), rotation
-    // (a disc: cos 1, sin 0), bounding radius, and which are discs.
-    cx: Vec<f64>,
-    cy: Vec<f64>,
-    hx: Vec<f64>,
-    hy: Vec<f64>,
-    cos: Vec<f64>,
-    sin: Vec<f64>,
-    bound: Vec<f64>,
-    disc: Vec<bool>,
     /// No ray can reach the shape: it lies wholly behind a LiDAR of at most 180°, or
     /// beyond its range.
     pub skip: Vec<bool>,
@@ -47,31 +38,40 @@ fn corner_angle((kx, ky): (f64, f64), c: Vec2, (cos, sin): (f64, f64), p: Vec2, 
 }
 
 impl Cull {
-    /// Works out the angles of `shapes` seen from `p` facing `yaw` (`heading` its unit
-    /// vector), for a LiDAR of field of view `fov` and range `range_max`.
+    /// Works out the angles of the shapes of `shapes` (the world's table rows) seen from
+    /// `p` facing `yaw` (`heading` its unit vector), for a LiDAR of field of view `fov` and
+    /// range `range_max`.
     #[inline(always)]
     pub fn run(
         &mut self,
-        shapes: &[Shape],
+        shapes: Columns<'_>,
         p: Vec2,
         yaw: f64,
         heading: Vec2,
         fov: f64,
         range_max: f64,
     ) {
-        self.load(shapes);
         let n = shapes.len();
+        self.skip.resize(n, false);
+        self.every.resize(n, false);
+        self.lo.resize(n, 0.0);
+        self.hi.resize(n, 0.0);
         // The difference of two angles in [−π, π] needs one turn at most to come back.
         let yaw = crate::geometry::wrap_angle(yaw);
         let narrow = fov <= PI;
         // Slices of one length, indexed: the form the vectoriser takes.
-        let (cx, cy, hx, hy) = (&self.cx[..n], &self.cy[..n], &self.hx[..n], &self.hy[..n]);
-        let (cos, sin, bound, disc) = (
-            &self.cos[..n],
-            &self.sin[..n],
-            &self.bound[..n],
-            &self.disc[..n],
-        );
+        let Columns {
+            cx,
+            cy,
+            hx,
+            hy,
+            cos,
+            sin,
+            bound,
+            disc,
+        } = shapes;
+        let (cx, cy, hx, hy) = (&cx[..n], &cy[..n], &hx[..n], &hy[..n]);
+        let (cos, sin, bound, disc) = (&cos[..n], &sin[..n], &bound[..n], &disc[..n]);
         let (skip, every) = (&mut self.skip[..n], &mut self.every[..n]);
         let (lo, hi) = (&mut self.lo[..n], &mut self.hi[..n]);
         for i in 0..n {
@@ -122,38 +122,6 @@ impl Cull {
             every[i] = if d { disc_inside } else { rect_inside };
             lo[i] = centre + if d { -h } else { rect_lo };
             hi[i] = centre + if d { h } else { rect_hi };
-        }
-    }
-
-    /// Copies the shapes into the arrays, and sizes the outputs.
-    #[inline(always)]
-    fn load(&mut self, shapes: &[Shape]) {
-        let n = shapes.len();
-        for v in [
-            &mut self.cx,
-            &mut self.cy,
-            &mut self.hx,
-            &mut self.hy,
-            &mut self.cos,
-            &mut self.sin,
-            &mut self.bound,
-            &mut self.lo,
-            &mut self.hi,
-        ] {
-            v.resize(n, 0.0);
-        }
-        for v in [&mut self.disc, &mut self.skip, &mut self.every] {
-            v.resize(n, false);
-        }
-        for (i, s) in shapes.iter().enumerate() {
-            let (c, h, (cos, sin), disc) = match s {
-                Shape::Rect(r) => (r.center, r.half, r.cos_sin(), false),
-                Shape::Disc(d) => (d.center, Vec2::new(d.radius, d.radius), (1.0, 0.0), true),
-            };
-            (self.cx[i], self.cy[i], self.hx[i], self.hy[i]) = (c.x, c.y, h.x, h.y);
-            (self.cos[i], self.sin[i]) = (cos, sin);
-            self.bound[i] = s.bounding_radius();
-            self.disc[i] = disc;
         }
     }
 }

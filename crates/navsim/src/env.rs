@@ -308,7 +308,7 @@ impl Env {
         let reached = dist < robot.goal_tolerance;
         let collided = !reached
             && (min_reading < robot.collision_distance
-                || self.world.clearance(self.pose.position(), robot.radius) < robot.radius);
+                || self.world.overlaps(self.pose.position(), robot.radius));
         let terminated = reached || collided;
         let truncated = !terminated && self.steps >= self.scenario.spec.episode.max_steps;
         let reward = if reached {

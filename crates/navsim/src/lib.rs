@@ -38,6 +38,7 @@ pub mod planning;
 mod rays;
 mod robot;
 mod scenario;
+mod table;
 pub mod workload;
 mod world;
 pub mod worldgen;

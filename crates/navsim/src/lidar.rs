@@ -19,6 +19,7 @@ use crate::geometry::{Shape, Vec2, shape_hit};
 use crate::rays;
 use crate::robot::Pose;
 use crate::scenario::LidarSpec;
+use crate::table::Columns;
 use crate::world::{BroadPhase, World};
 use rand::Rng;
 use rand_distr::{Distribution, Normal};
@@ -218,9 +219,9 @@ impl Lidar {
             out.fill(f64::INFINITY);
         }
         let rest = if walls_done {
-            world.interior_shapes()
+            (world.interior_shapes(), world.interior_rows())
         } else {
-            world.shapes()
+            (world.shapes(), world.all_rows())
         };
         // The grid pays per ray, culling per shape: `Auto` walks the grid only where there
         // are 2.5 shapes per ray or more (the crossover of the vectorised culling, measured
@@ -232,7 +233,7 @@ impl Lidar {
         if world.broad_phase() == BroadPhase::BruteForce {
             for (i, o) in out.iter_mut().enumerate() {
                 let (d, inv) = self.ray(i);
-                for shape in rest {
+                for shape in rest.0 {
                     if let Some(t) = shape_hit(shape, p, d, inv).filter(|t| t < o) {
                         *o = t;
                     }
@@ -241,9 +242,11 @@ impl Lidar {
         } else if let Some(g) = grid {
             // The few shapes outside the grid first: their hits tighten the walk's exit.
             if !walls_done {
-                self.cast_shapes(world.boundary_shapes(), p, pose.yaw, heading, out);
+                let walls = (world.boundary_shapes(), world.boundary_rows());
+                self.cast_shapes(walls, p, pose.yaw, heading, out);
             }
-            self.cast_shapes(world.unbinned_shapes(), p, pose.yaw, heading, out);
+            let unbinned = (world.unbinned_shapes(), world.unbinned_rows());
+            self.cast_shapes(unbinned, p, pose.yaw, heading, out);
             let shapes = world.shapes();
             for (i, o) in out.iter_mut().enumerate() {
                 let (d, inv) = self.ray(i);
@@ -288,13 +291,21 @@ impl Lidar {
         )
     }
 
-    /// Tests `shapes` against the rays that can reach them (the same exact tests as
-    /// [`shape_hit`], on fewer rays, run by the kernels of [`crate::rays`]), in any order:
-    /// a reading is the least hit, and the kernels have no early exit an order could feed.
+    /// Tests `shapes` (their table `rows` beside them) against the rays that can reach them
+    /// (the same exact tests as [`shape_hit`], on fewer rays, run by the kernels of
+    /// [`crate::rays`]), in any order: a reading is the least hit, and the kernels have no
+    /// early exit an order could feed.
     #[inline(always)]
-    fn cast_shapes(&mut self, shapes: &[Shape], p: Vec2, yaw: f64, heading: Vec2, out: &mut [f64]) {
+    fn cast_shapes(
+        &mut self,
+        (shapes, rows): (&[Shape], Columns<'_>),
+        p: Vec2,
+        yaw: f64,
+        heading: Vec2,
+        out: &mut [f64],
+    ) {
         let mut cull = std::mem::take(&mut self.cull);
-        cull.run(shapes, p, yaw, heading, self.fov, self.range_max);
+        cull.run(rows, p, yaw, heading, self.fov, self.range_max);
         for (k, shape) in shapes.iter().enumerate() {
             if cull.skip[k] {
                 continue;

@@ -7,6 +7,7 @@ use crate::error::NavError;
 use crate::geometry::{Rect, Shape, Vec2};
 use crate::grid::OccupancyGrid;
 use crate::scenario::Scenario;
+use crate::table::{Columns, ShapeTable};
 use rand::Rng;
 
 /// Obstacles as they stand at one instant.
@@ -17,6 +18,8 @@ pub struct World {
     /// Every shape: static ones (the 4 boundary walls first, when present), then this
     /// episode's random boxes, then the moving discs.
     shapes: Vec<Shape>,
+    /// The same shapes as columns, row for row.
+    table: ShapeTable,
     n_boundary: usize,
     n_static: usize,
     n_boxes: usize,
@@ -77,6 +80,7 @@ impl World {
         let mut w = World {
             bounds: scenario.bounds,
             shapes: scenario.static_shapes.clone(),
+            table: ShapeTable::default(),
             n_static: scenario.static_shapes.len(),
             n_boundary: if scenario.spec.world.boundary_walls {
                 4
@@ -91,6 +95,7 @@ impl World {
         };
         w.shapes
             .extend(w.movers.iter().map(|m| Shape::Disc(m.disc(0.0))));
+        w.table = ShapeTable::new(&w.shapes);
         w.set_broad_phase(BroadPhase::Auto);
         w
     }
@@ -126,6 +131,26 @@ impl World {
     /// The boundary walls (none when the scenario has none).
     pub(crate) fn boundary_shapes(&self) -> &[Shape] {
         &self.shapes[..self.n_boundary]
+    }
+
+    /// The table rows of [`World::shapes`].
+    pub(crate) fn all_rows(&self) -> Columns<'_> {
+        self.table.rows(0..self.shapes.len())
+    }
+
+    /// The table rows of [`World::interior_shapes`].
+    pub(crate) fn interior_rows(&self) -> Columns<'_> {
+        self.table.rows(self.n_boundary..self.shapes.len())
+    }
+
+    /// The table rows of the boundary walls.
+    pub(crate) fn boundary_rows(&self) -> Columns<'_> {
+        self.table.rows(0..self.n_boundary)
+    }
+
+    /// The table rows of the random boxes and moving discs.
+    pub(crate) fn unbinned_rows(&self) -> Columns<'_> {
+        self.table.rows(self.n_static..self.shapes.len())
     }
 
     /// All obstacle shapes at the current time.
@@ -171,8 +196,13 @@ impl World {
     /// Moves the dynamic discs to where they are `t` seconds after the episode start.
     pub fn set_time(&mut self, t: f64) {
         let first = self.n_static + self.n_boxes;
-        for (s, m) in self.shapes[first..].iter_mut().zip(&self.movers) {
+        for (k, (s, m)) in self.shapes[first..]
+            .iter_mut()
+            .zip(&self.movers)
+            .enumerate()
+        {
             *s = Shape::Disc(m.disc(t));
+            self.table.set(first + k, s);
         }
     }
 
@@ -212,11 +242,30 @@ impl World {
         best
     }
 
+    /// Whether the robot disc of radius `r` at `p` overlaps an obstacle:
+    /// `self.clearance(p, r) < r`, decided without the minimum.
+    pub fn overlaps(&self, p: Vec2, r: f64) -> bool {
+        // Some distance below r is what makes the clearance fall below r. Distances of
+        // every shape, none skipped: a shape `clearance` skips lies farther than its
+        // running minimum, which is r or already below it. The map only counts when no
+        // shape did (then the clearance's limit there is r itself).
+        let usable = p.x.is_finite() && p.y.is_finite() && r > 0.0;
+        if self.shape_grid.is_some() || !usable {
+            return self.clearance(p, r) < r;
+        }
+        self.all_rows().any_closer(p, r)
+            || self
+                .grid
+                .as_ref()
+                .is_some_and(|g| g.distance_within(p, r) < r)
+    }
+
     /// Removes the random boxes.
     pub fn clear_random_boxes(&mut self) {
         self.shapes
             .drain(self.n_static..self.n_static + self.n_boxes);
         self.n_boxes = 0;
+        self.table.rebuild(&self.shapes);
     }
 
     /// Places `count` axis-aligned square boxes of side `size` uniformly in the arena, each
@@ -274,6 +323,7 @@ impl World {
         self.n_boxes = boxes.len();
         let at = self.n_static;
         self.shapes.splice(at..at, boxes);
+        self.table.rebuild(&self.shapes);
         Ok(())
     }
 }
