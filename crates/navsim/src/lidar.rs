@@ -25,21 +25,6 @@ use rand::Rng;
 use rand_distr::{Distribution, Normal};
 use std::f64::consts::{PI, TAU};
 
-/// `x.floor()` for `|x| < 1e15`, without the library call that `floor` costs on the
-/// baseline x86-64 target.
-#[inline]
-fn floor_small(x: f64) -> f64 {
-    let t = x as i64 as f64;
-    if t > x { t - 1.0 } else { t }
-}
-
-/// `x.ceil()` for `|x| < 1e15` (see [`floor_small`]).
-#[inline]
-fn ceil_small(x: f64) -> f64 {
-    let t = x as i64 as f64;
-    if t < x { t + 1.0 } else { t }
-}
-
 /// The smaller of `m` and `r`, ignoring a NaN `r` as [`f64::min`] does, in one compare
 /// (`m` is never NaN in the folds that use it: they start from +∞).
 #[inline(always)]
@@ -365,8 +350,10 @@ impl Lidar {
                 // Not a usable angle (a non-finite pose): test every ray.
                 return [(0, self.rays), (0, 0), (0, 0)];
             }
-            let first = ceil_small(x) - 1.0;
-            let last = floor_small(y) + 1.0;
+            // `floor` and `ceil` are one instruction each in the AVX2 and AVX-512 builds of
+            // the scan (a library call only on CPUs with neither).
+            let first = x.ceil() - 1.0;
+            let last = y.floor() + 1.0;
             let from = first.max(0.0);
             let to = (last + 1.0).min(n);
             if from < to {
