@@ -16,7 +16,7 @@
 
 use crate::cull::Cull;
 use crate::geometry::{Shape, Vec2, shape_hit};
-use crate::rays;
+use crate::rays::{self, LANES};
 use crate::robot::Pose;
 use crate::scenario::LidarSpec;
 use crate::table::Columns;
@@ -48,7 +48,8 @@ pub struct Lidar {
     /// Gaussian reading noise (m).
     pub noise_std: f64,
     /// Ray directions in the robot frame, x and y apart (as are the ones below: the ray
-    /// kernels of [`crate::rays`] run along these slices).
+    /// kernels of [`crate::rays`] run along these slices), padded with rays along the
+    /// heading to whole blocks of [`LANES`].
     rel_x: Vec<f64>,
     rel_y: Vec<f64>,
     /// Ray directions in the world frame for the current scan.
@@ -62,12 +63,15 @@ pub struct Lidar {
     inv_step: f64,
     /// Scratch: the angles of the shapes of a scan.
     cull: Cull,
+    /// Scratch: the readings of a scan, padded like the directions.
+    buf: Vec<f64>,
 }
 
 impl Lidar {
     /// A LiDAR as a scenario describes it.
     pub fn new(spec: &LidarSpec) -> Self {
         let fov = spec.fov_deg.to_radians();
+        let padded = spec.rays.next_multiple_of(LANES);
         let mut l = Lidar {
             rays: spec.rays,
             fov,
@@ -77,17 +81,22 @@ impl Lidar {
             noise_std: spec.noise_std,
             rel_x: Vec::new(),
             rel_y: Vec::new(),
-            dir_x: vec![0.0; spec.rays],
-            dir_y: vec![0.0; spec.rays],
-            inv_x: vec![0.0; spec.rays],
-            inv_y: vec![0.0; spec.rays],
+            dir_x: vec![0.0; padded],
+            dir_y: vec![0.0; padded],
+            inv_x: vec![0.0; padded],
+            inv_y: vec![0.0; padded],
             step: fov / spec.rays as f64,
             inv_step: spec.rays as f64 / fov,
             cull: Cull::default(),
+            buf: vec![0.0; padded],
         };
-        (l.rel_x, l.rel_y) = (0..spec.rays)
+        (l.rel_x, l.rel_y) = (0..padded)
             .map(|i| {
-                let d = Vec2::from_angle(l.ray_angle(i));
+                let d = if i < l.rays {
+                    Vec2::from_angle(l.ray_angle(i))
+                } else {
+                    Vec2::new(1.0, 0.0)
+                };
                 (d.x, d.y)
             })
             .unzip();
@@ -166,6 +175,30 @@ impl Lidar {
         rng: &mut impl Rng,
         out: &mut [f64],
     ) {
+        let mut buf = std::mem::take(&mut self.buf);
+        self.scan_padded(world, pose, (s, c), &mut buf);
+        let (range_min, range_max) = (self.range_min, self.range_max);
+        if self.noise_std > 0.0 {
+            let noise = Normal::new(0.0, self.noise_std).expect("σ ≥ 0");
+            for (o, &b) in out.iter_mut().zip(&buf) {
+                let r = b.min(range_max) + noise.sample(rng);
+                *o = r.clamp(range_min, range_max) + 0.0;
+            }
+        } else {
+            // `clamp` as `max` (range_min < range_max, checked on load), which vectorises.
+            // `+ 0.0` turns a −0.0 into +0.0 and changes nothing else: a ray that starts on
+            // a surface reads 0, and the broad phases must agree on it to the bit.
+            for (o, &b) in out.iter_mut().zip(&buf) {
+                *o = b.min(range_max).max(range_min) + 0.0;
+            }
+        }
+        self.buf = buf;
+    }
+
+    /// The unclipped readings of every ray into `out`, one per direction (padding
+    /// included).
+    #[inline(always)]
+    fn scan_padded(&mut self, world: &World, pose: Pose, (s, c): (f64, f64), out: &mut [f64]) {
         let p = pose.position();
         let heading = Vec2::new(c, s);
         for ((((dx, dy), ix), iy), (&rx, &ry)) in self
@@ -216,7 +249,7 @@ impl Lidar {
                 && (world.broad_phase() == BroadPhase::Grid || 2 * g.shapes() >= 5 * self.rays)
         });
         if world.broad_phase() == BroadPhase::BruteForce {
-            for (i, o) in out.iter_mut().enumerate() {
+            for (i, o) in out[..self.rays].iter_mut().enumerate() {
                 let (d, inv) = self.ray(i);
                 for shape in rest.0 {
                     if let Some(t) = shape_hit(shape, p, d, inv).filter(|t| t < o) {
@@ -233,7 +266,7 @@ impl Lidar {
             let unbinned = (world.unbinned_shapes(), world.unbinned_rows());
             self.cast_shapes(unbinned, p, pose.yaw, heading, out);
             let shapes = world.shapes();
-            for (i, o) in out.iter_mut().enumerate() {
+            for (i, o) in out[..self.rays].iter_mut().enumerate() {
                 let (d, inv) = self.ray(i);
                 g.cast(p, d, inv, self.range_max, o, |k| {
                     shape_hit(&shapes[k], p, d, inv)
@@ -243,26 +276,11 @@ impl Lidar {
             self.cast_shapes(rest, p, pose.yaw, heading, out);
         }
         if let Some(g) = world.grid() {
-            for (i, o) in out.iter_mut().enumerate() {
+            for (i, o) in out[..self.rays].iter_mut().enumerate() {
                 let limit = o.min(self.range_max);
                 if let Some(t) = g.ray_distance(p, self.ray(i).0, limit) {
                     *o = o.min(t);
                 }
-            }
-        }
-        let (range_min, range_max) = (self.range_min, self.range_max);
-        if self.noise_std > 0.0 {
-            let noise = Normal::new(0.0, self.noise_std).expect("σ ≥ 0");
-            for o in out.iter_mut() {
-                let r = o.min(range_max) + noise.sample(rng);
-                *o = r.clamp(range_min, range_max) + 0.0;
-            }
-        } else {
-            // `clamp` as `max` (range_min < range_max, checked on load), which vectorises.
-            // `+ 0.0` turns a −0.0 into +0.0 and changes nothing else: a ray that starts on
-            // a surface reads 0, and the broad phases must agree on it to the bit.
-            for o in out.iter_mut() {
-                *o = o.min(range_max).max(range_min) + 0.0;
             }
         }
     }
@@ -300,6 +318,12 @@ impl Lidar {
             } else {
                 self.rays_in(cull.lo[k], cull.hi[k])
             };
+            // Each run widened to whole blocks of rays, as the kernels want them (more rays,
+            // the same readings: see `rays`).
+            let mut runs = runs;
+            for (from, to) in &mut runs {
+                (*from, *to) = (*from / LANES * LANES, to.next_multiple_of(LANES));
+            }
             match shape {
                 Shape::Rect(r) => {
                     let o = r.to_local(p);

@@ -2,12 +2,26 @@
 //!
 //! Each kernel tests one shape against a run of consecutive rays given as plain `f64` slices
 //! (directions or their reciprocals, one slice per component) and lowers each reading in
-//! `out` to the hit when it is nearer. They compute exactly what the one-ray tests of
+//! `out` to the hit when it is nearer. A run is whole blocks of [`LANES`] rays: a shape's
+//! run is a dozen or two rays, and a loop of any length spent much of its time in its
+//! scalar remainder, while a length known to be whole blocks compiles to vector
+//! iterations only. (Testing a few more rays changes no reading: each test is exact, and a
+//! reading is the least hit.) They compute exactly what the one-ray tests of
 //! [`crate::geometry`] compute, operation for operation, with the branches turned into
 //! selects: a vector lane and the scalar code round alike, so the readings keep their bits
 //! whichever SIMD width [`crate::lidar`] compiles them for.
 
 use crate::geometry::Vec2;
+
+/// Rays per block: one AVX-512 vector of `f64`, two AVX2 ones.
+pub(crate) const LANES: usize = 8;
+
+/// The whole blocks of a run's length (which should be nothing less).
+#[inline(always)]
+fn blocks(len: usize) -> usize {
+    debug_assert!(len.is_multiple_of(LANES), "runs are whole blocks");
+    len / LANES * LANES
+}
 
 /// Lowers `o` to `t` when the ray hits (`hit`) and `t` is nearer.
 #[inline(always)]
@@ -21,6 +35,8 @@ fn keep_nearest(o: &mut f64, hit: bool, t: f64) {
 pub(crate) fn rect_axis(o: Vec2, half: Vec2, inv_x: &[f64], inv_y: &[f64], out: &mut [f64]) {
     let (x_lo, x_hi) = (-half.x - o.x, half.x - o.x);
     let (y_lo, y_hi) = (-half.y - o.y, half.y - o.y);
+    let n = blocks(out.len());
+    let (out, inv_x, inv_y) = (&mut out[..n], &inv_x[..n], &inv_y[..n]);
     for ((r, &ix), &iy) in out.iter_mut().zip(inv_x).zip(inv_y) {
         let (ax, bx) = (x_lo * ix, x_hi * ix);
         let (ay, by) = (y_lo * iy, y_hi * iy);
@@ -65,6 +81,8 @@ pub(crate) fn rect_turned(
     dir_y: &[f64],
     out: &mut [f64],
 ) {
+    let n = blocks(out.len());
+    let (out, dir_x, dir_y) = (&mut out[..n], &dir_x[..n], &dir_y[..n]);
     for ((r, &dx), &dy) in out.iter_mut().zip(dir_x).zip(dir_y) {
         // `Rect::dir_to_local`, written out.
         let d = Vec2::new(dx, dy).rotate(cos, -sin);
@@ -84,6 +102,8 @@ pub(crate) fn rect_turned(
 #[inline(always)]
 pub(crate) fn disc(o: Vec2, radius: f64, dir_x: &[f64], dir_y: &[f64], out: &mut [f64]) {
     let c = o.norm2() - radius * radius;
+    let n = blocks(out.len());
+    let (out, dir_x, dir_y) = (&mut out[..n], &dir_x[..n], &dir_y[..n]);
     for ((r, &dx), &dy) in out.iter_mut().zip(dir_x).zip(dir_y) {
         let b = -o.dot(Vec2::new(dx, dy));
         let disc = b * b - c;
@@ -152,7 +172,7 @@ mod tests {
     #[test]
     fn kernels_equal_the_one_ray_tests_to_the_bit() {
         let mut rng = ChaCha8Rng::seed_from_u64(3);
-        let n = 203;
+        let n = 26 * LANES;
         for _ in 0..300 {
             let (dx, dy) = directions(&mut rng, n);
             let ix: Vec<f64> = dx.iter().map(|d| 1.0 / d).collect();
@@ -203,9 +223,15 @@ mod tests {
 
     #[test]
     fn a_hit_lowers_a_reading_and_a_miss_keeps_it() {
-        // Box [-1, 1]² seen from (−3, 0): the ray along +x enters at 2, the ray along +y misses.
-        let (dx, dy) = (vec![1.0, 0.0], vec![0.0, 1.0]);
-        let mut out = vec![10.0, 10.0];
+        // Box [-1, 1]² seen from (−3, 0): the ray along +x enters at 2, the ray along +y
+        // misses (and so do the block's other rays, along −x).
+        let lanes = |a: f64, b: f64, rest: f64| {
+            let mut v = vec![rest; LANES];
+            (v[0], v[1]) = (a, b);
+            v
+        };
+        let (dx, dy) = (lanes(1.0, 0.0, -1.0), lanes(0.0, 1.0, 0.0));
+        let mut out = lanes(10.0, 10.0, 10.0);
         rect_turned(
             Vec2::new(-3.0, 0.0),
             (1.0, 0.0),
@@ -214,16 +240,16 @@ mod tests {
             &dy,
             &mut out,
         );
-        assert_eq!(out, vec![2.0, 10.0]);
+        assert_eq!(out, lanes(2.0, 10.0, 10.0));
         // A unit disc from (−3, 0): the near root is 2; a reading below it stays.
-        let mut out = vec![10.0, 1.5];
+        let mut out = lanes(10.0, 1.5, 1.5);
         disc(
             Vec2::new(-3.0, 0.0),
             1.0,
-            &[1.0, 1.0],
-            &[0.0, 0.0],
+            &lanes(1.0, 1.0, 1.0),
+            &lanes(0.0, 0.0, 0.0),
             &mut out,
         );
-        assert_eq!(out, vec![2.0, 1.5]);
+        assert_eq!(out, lanes(2.0, 1.5, 1.5));
     }
 }
