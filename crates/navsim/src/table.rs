@@ -74,6 +74,12 @@ impl ShapeTable {
         self.disc[i] = disc;
     }
 
+    /// Moves the shape of row `i` to `c` (a moving disc: nothing else of it changes).
+    #[inline]
+    pub fn set_center(&mut self, i: usize, c: Vec2) {
+        (self.cx[i], self.cy[i]) = (c.x, c.y);
+    }
+
     /// Rows `range`.
     pub fn rows(&self, range: std::ops::Range<usize>) -> Columns<'_> {
         Columns {

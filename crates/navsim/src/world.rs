@@ -201,8 +201,10 @@ impl World {
             .zip(&self.movers)
             .enumerate()
         {
-            *s = Shape::Disc(m.disc(t));
-            self.table.set(first + k, s);
+            let d = m.disc(t);
+            *s = Shape::Disc(d);
+            // Only the centre moves.
+            self.table.set_center(first + k, d.center);
         }
     }
 
