@@ -32,6 +32,22 @@ fn least(m: f64, r: f64) -> f64 {
     if r < m { r } else { m }
 }
 
+/// Ray `i`'s direction `(rx, ry)` turned to the world (by the angle whose sine and cosine
+/// are given) into `dir_x[i]`, `dir_y[i]`; returns its reciprocals.
+#[inline(always)]
+fn direction(
+    rx: f64,
+    ry: f64,
+    (s, c): (f64, f64),
+    dir_x: &mut [f64],
+    dir_y: &mut [f64],
+    i: usize,
+) -> (f64, f64) {
+    let d = Vec2::new(rx, ry).rotate(c, s);
+    (dir_x[i], dir_y[i]) = (d.x, d.y);
+    (1.0 / d.x, 1.0 / d.y)
+}
+
 /// A LiDAR's geometry and noise.
 #[derive(Clone, Debug)]
 pub struct Lidar {
@@ -201,26 +217,22 @@ impl Lidar {
     fn scan_padded(&mut self, world: &World, pose: Pose, (s, c): (f64, f64), out: &mut [f64]) {
         let p = pose.position();
         let heading = Vec2::new(c, s);
-        for ((((dx, dy), ix), iy), (&rx, &ry)) in self
-            .dir_x
-            .iter_mut()
-            .zip(&mut self.dir_y)
-            .zip(&mut self.inv_x)
-            .zip(&mut self.inv_y)
-            .zip(self.rel_x.iter().zip(&self.rel_y))
-        {
-            let d = Vec2::new(rx, ry).rotate(c, s);
-            (*dx, *dy) = (d.x, d.y);
-            (*ix, *iy) = (1.0 / d.x, 1.0 / d.y);
-        }
         let (lo, hi) = world.bounds;
         let inside = p.x > lo.x && p.x < hi.x && p.y > lo.y && p.y < hi.y;
         let walls_done = world.has_boundary_walls() && inside;
+        // One pass: each ray's world direction, its reciprocals, and (from inside) where it
+        // leaves the walls, while the reciprocals are still in registers.
+        let n = self.dir_x.len();
+        let (dir_x, dir_y) = (&mut self.dir_x[..n], &mut self.dir_y[..n]);
+        let (inv_x, inv_y) = (&mut self.inv_x[..n], &mut self.inv_y[..n]);
+        let (rel_x, rel_y, out) = (&self.rel_x[..n], &self.rel_y[..n], &mut out[..n]);
         if walls_done {
-            // From inside, the walls' inner faces are the arena's edges: each ray leaves
-            // the box [lo, hi] at the nearer of its x and y exits, exactly as the wall
-            // shapes would report, at a fraction of the cost.
-            for ((o, &ix), &iy) in out.iter_mut().zip(&self.inv_x).zip(&self.inv_y) {
+            for i in 0..n {
+                let (ix, iy) = direction(rel_x[i], rel_y[i], (s, c), dir_x, dir_y, i);
+                (inv_x[i], inv_y[i]) = (ix, iy);
+                // From inside, the walls' inner faces are the arena's edges: each ray leaves
+                // the box [lo, hi] at the nearer of its x and y exits, exactly as the wall
+                // shapes would report, at a fraction of the cost.
                 let tx = if ix > 0.0 {
                     (hi.x - p.x) * ix
                 } else {
@@ -231,10 +243,14 @@ impl Lidar {
                 } else {
                     (lo.y - p.y) * iy
                 };
-                *o = tx.min(ty);
+                out[i] = tx.min(ty);
             }
         } else {
-            out.fill(f64::INFINITY);
+            for i in 0..n {
+                let (ix, iy) = direction(rel_x[i], rel_y[i], (s, c), dir_x, dir_y, i);
+                (inv_x[i], inv_y[i]) = (ix, iy);
+                out[i] = f64::INFINITY;
+            }
         }
         let rest = if walls_done {
             (world.interior_shapes(), world.interior_rows())
