@@ -80,7 +80,7 @@ impl Cull {
             let to_c = c - p;
             let dist2 = to_c.norm2();
             let dist = dist2.sqrt();
-            skip[i] = (narrow && to_c.dot(heading) < -bound[i] - BEHIND_MARGIN)
+            skip[i] = (narrow & (to_c.dot(heading) < -bound[i] - BEHIND_MARGIN))
                 | (dist - bound[i] > range_max);
 
             // A rectangle: the two corners of its outline as seen from the robot (as
@@ -90,14 +90,14 @@ impl Cull {
             let (out_x, out_y) = (o.x.abs() > hx, o.y.abs() > hy);
             // Beyond a corner: the two corners beside the nearest one; facing a side: its ends.
             let k1x = if out_x { sx * hx } else { hx };
-            let k1y = if out_x && out_y {
+            let k1y = if out_x & out_y {
                 -sy * hy
             } else if out_x {
                 hy
             } else {
                 sy * hy
             };
-            let k2x = if out_x && !out_y { sx * hx } else { -sx * hx };
+            let k2x = if out_x & !out_y { sx * hx } else { -sx * hx };
             let k2x = if out_x { k2x } else { -hx };
             let k2y = if out_y { sy * hy } else { -hy };
             let a1 = corner_angle((k1x, k1y), c, (cos, sin), p, to_c);
