@@ -16,34 +16,36 @@
 
 use crate::cull::Cull;
 use crate::geometry::{Shape, Vec2, shape_hit};
-use crate::rays;
+use crate::rays::{self, LANES};
 use crate::robot::Pose;
 use crate::scenario::LidarSpec;
+use crate::table::Columns;
 use crate::world::{BroadPhase, World};
 use rand::Rng;
 use rand_distr::{Distribution, Normal};
 use std::f64::consts::{PI, TAU};
-
-/// `x.floor()` for `|x| < 1e15`, without the library call that `floor` costs on the
-/// baseline x86-64 target.
-#[inline]
-fn floor_small(x: f64) -> f64 {
-    let t = x as i64 as f64;
-    if t > x { t - 1.0 } else { t }
-}
-
-/// `x.ceil()` for `|x| < 1e15` (see [`floor_small`]).
-#[inline]
-fn ceil_small(x: f64) -> f64 {
-    let t = x as i64 as f64;
-    if t < x { t + 1.0 } else { t }
-}
 
 /// The smaller of `m` and `r`, ignoring a NaN `r` as [`f64::min`] does, in one compare
 /// (`m` is never NaN in the folds that use it: they start from +∞).
 #[inline(always)]
 fn least(m: f64, r: f64) -> f64 {
     if r < m { r } else { m }
+}
+
+/// Ray `i`'s direction `(rx, ry)` turned to the world (by the angle whose sine and cosine
+/// are given) into `dir_x[i]`, `dir_y[i]`; returns its reciprocals.
+#[inline(always)]
+fn direction(
+    rx: f64,
+    ry: f64,
+    (s, c): (f64, f64),
+    dir_x: &mut [f64],
+    dir_y: &mut [f64],
+    i: usize,
+) -> (f64, f64) {
+    let d = Vec2::new(rx, ry).rotate(c, s);
+    (dir_x[i], dir_y[i]) = (d.x, d.y);
+    (1.0 / d.x, 1.0 / d.y)
 }
 
 /// A LiDAR's geometry and noise.
@@ -62,7 +64,8 @@ pub struct Lidar {
     /// Gaussian reading noise (m).
     pub noise_std: f64,
     /// Ray directions in the robot frame, x and y apart (as are the ones below: the ray
-    /// kernels of [`crate::rays`] run along these slices).
+    /// kernels of [`crate::rays`] run along these slices), padded with rays along the
+    /// heading to whole blocks of [`LANES`].
     rel_x: Vec<f64>,
     rel_y: Vec<f64>,
     /// Ray directions in the world frame for the current scan.
@@ -76,12 +79,15 @@ pub struct Lidar {
     inv_step: f64,
     /// Scratch: the angles of the shapes of a scan.
     cull: Cull,
+    /// Scratch: the readings of a scan, padded like the directions.
+    buf: Vec<f64>,
 }
 
 impl Lidar {
     /// A LiDAR as a scenario describes it.
     pub fn new(spec: &LidarSpec) -> Self {
         let fov = spec.fov_deg.to_radians();
+        let padded = spec.rays.next_multiple_of(LANES);
         let mut l = Lidar {
             rays: spec.rays,
             fov,
@@ -91,17 +97,22 @@ impl Lidar {
             noise_std: spec.noise_std,
             rel_x: Vec::new(),
             rel_y: Vec::new(),
-            dir_x: vec![0.0; spec.rays],
-            dir_y: vec![0.0; spec.rays],
-            inv_x: vec![0.0; spec.rays],
-            inv_y: vec![0.0; spec.rays],
+            dir_x: vec![0.0; padded],
+            dir_y: vec![0.0; padded],
+            inv_x: vec![0.0; padded],
+            inv_y: vec![0.0; padded],
             step: fov / spec.rays as f64,
             inv_step: spec.rays as f64 / fov,
             cull: Cull::default(),
+            buf: vec![0.0; padded],
         };
-        (l.rel_x, l.rel_y) = (0..spec.rays)
+        (l.rel_x, l.rel_y) = (0..padded)
             .map(|i| {
-                let d = Vec2::from_angle(l.ray_angle(i));
+                let d = if i < l.rays {
+                    Vec2::from_angle(l.ray_angle(i))
+                } else {
+                    Vec2::new(1.0, 0.0)
+                };
                 (d.x, d.y)
             })
             .unzip();
@@ -115,6 +126,18 @@ impl Lidar {
 
     /// Casts every ray from `pose` into `world`, writing the clipped readings to `out`.
     pub fn scan(&mut self, world: &World, pose: Pose, rng: &mut impl Rng, out: &mut [f64]) {
+        self.scan_facing(world, pose, pose.yaw.sin_cos(), rng, out);
+    }
+
+    /// [`Lidar::scan`] given `pose.yaw.sin_cos()` (the episode has it already).
+    pub(crate) fn scan_facing(
+        &mut self,
+        world: &World,
+        pose: Pose,
+        trig: (f64, f64),
+        rng: &mut impl Rng,
+        out: &mut [f64],
+    ) {
         assert_eq!(out.len(), self.rays, "one reading per ray");
         // The same code compiled for the widest vectors the CPU has: the per-ray loops are
         // branch-free and vectorise, and every width gives the same bits (see `rays`).
@@ -122,14 +145,14 @@ impl Lidar {
         {
             if std::arch::is_x86_feature_detected!("avx512f") {
                 // SAFETY: the CPU has AVX-512F (checked on the line above).
-                return unsafe { self.scan_avx512(world, pose, rng, out) };
+                return unsafe { self.scan_avx512(world, pose, trig, rng, out) };
             }
             if std::arch::is_x86_feature_detected!("avx2") {
                 // SAFETY: the CPU has AVX2 (checked on the line above).
-                return unsafe { self.scan_avx2(world, pose, rng, out) };
+                return unsafe { self.scan_avx2(world, pose, trig, rng, out) };
             }
         }
-        self.scan_any(world, pose, rng, out);
+        self.scan_any(world, pose, trig, rng, out);
     }
 
     #[cfg(target_arch = "x86_64")]
@@ -138,44 +161,78 @@ impl Lidar {
         &mut self,
         world: &World,
         pose: Pose,
+        trig: (f64, f64),
         rng: &mut impl Rng,
         out: &mut [f64],
     ) {
-        self.scan_any(world, pose, rng, out);
+        self.scan_any(world, pose, trig, rng, out);
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    unsafe fn scan_avx2(&mut self, world: &World, pose: Pose, rng: &mut impl Rng, out: &mut [f64]) {
-        self.scan_any(world, pose, rng, out);
+    unsafe fn scan_avx2(
+        &mut self,
+        world: &World,
+        pose: Pose,
+        trig: (f64, f64),
+        rng: &mut impl Rng,
+        out: &mut [f64],
+    ) {
+        self.scan_any(world, pose, trig, rng, out);
     }
 
     /// The scan itself, inlined into each of the variants above.
     #[inline(always)]
-    fn scan_any(&mut self, world: &World, pose: Pose, rng: &mut impl Rng, out: &mut [f64]) {
-        let p = pose.position();
-        let (s, c) = pose.yaw.sin_cos();
-        let heading = Vec2::new(c, s);
-        for ((((dx, dy), ix), iy), (&rx, &ry)) in self
-            .dir_x
-            .iter_mut()
-            .zip(&mut self.dir_y)
-            .zip(&mut self.inv_x)
-            .zip(&mut self.inv_y)
-            .zip(self.rel_x.iter().zip(&self.rel_y))
-        {
-            let d = Vec2::new(rx, ry).rotate(c, s);
-            (*dx, *dy) = (d.x, d.y);
-            (*ix, *iy) = (1.0 / d.x, 1.0 / d.y);
+    fn scan_any(
+        &mut self,
+        world: &World,
+        pose: Pose,
+        (s, c): (f64, f64),
+        rng: &mut impl Rng,
+        out: &mut [f64],
+    ) {
+        let mut buf = std::mem::take(&mut self.buf);
+        self.scan_padded(world, pose, (s, c), &mut buf);
+        let (range_min, range_max) = (self.range_min, self.range_max);
+        if self.noise_std > 0.0 {
+            let noise = Normal::new(0.0, self.noise_std).expect("σ ≥ 0");
+            for (o, &b) in out.iter_mut().zip(&buf) {
+                let r = b.min(range_max) + noise.sample(rng);
+                *o = r.clamp(range_min, range_max) + 0.0;
+            }
+        } else {
+            // `clamp` as `max` (range_min < range_max, checked on load), which vectorises.
+            // `+ 0.0` turns a −0.0 into +0.0 and changes nothing else: a ray that starts on
+            // a surface reads 0, and the broad phases must agree on it to the bit.
+            for (o, &b) in out.iter_mut().zip(&buf) {
+                *o = b.min(range_max).max(range_min) + 0.0;
+            }
         }
+        self.buf = buf;
+    }
+
+    /// The unclipped readings of every ray into `out`, one per direction (padding
+    /// included).
+    #[inline(always)]
+    fn scan_padded(&mut self, world: &World, pose: Pose, (s, c): (f64, f64), out: &mut [f64]) {
+        let p = pose.position();
+        let heading = Vec2::new(c, s);
         let (lo, hi) = world.bounds;
         let inside = p.x > lo.x && p.x < hi.x && p.y > lo.y && p.y < hi.y;
         let walls_done = world.has_boundary_walls() && inside;
+        // One pass: each ray's world direction, its reciprocals, and (from inside) where it
+        // leaves the walls, while the reciprocals are still in registers.
+        let n = self.dir_x.len();
+        let (dir_x, dir_y) = (&mut self.dir_x[..n], &mut self.dir_y[..n]);
+        let (inv_x, inv_y) = (&mut self.inv_x[..n], &mut self.inv_y[..n]);
+        let (rel_x, rel_y, out) = (&self.rel_x[..n], &self.rel_y[..n], &mut out[..n]);
         if walls_done {
-            // From inside, the walls' inner faces are the arena's edges: each ray leaves
-            // the box [lo, hi] at the nearer of its x and y exits, exactly as the wall
-            // shapes would report, at a fraction of the cost.
-            for ((o, &ix), &iy) in out.iter_mut().zip(&self.inv_x).zip(&self.inv_y) {
+            for i in 0..n {
+                let (ix, iy) = direction(rel_x[i], rel_y[i], (s, c), dir_x, dir_y, i);
+                (inv_x[i], inv_y[i]) = (ix, iy);
+                // From inside, the walls' inner faces are the arena's edges: each ray leaves
+                // the box [lo, hi] at the nearer of its x and y exits, exactly as the wall
+                // shapes would report, at a fraction of the cost.
                 let tx = if ix > 0.0 {
                     (hi.x - p.x) * ix
                 } else {
@@ -186,15 +243,19 @@ impl Lidar {
                 } else {
                     (lo.y - p.y) * iy
                 };
-                *o = tx.min(ty);
+                out[i] = tx.min(ty);
             }
         } else {
-            out.fill(f64::INFINITY);
+            for i in 0..n {
+                let (ix, iy) = direction(rel_x[i], rel_y[i], (s, c), dir_x, dir_y, i);
+                (inv_x[i], inv_y[i]) = (ix, iy);
+                out[i] = f64::INFINITY;
+            }
         }
         let rest = if walls_done {
-            world.interior_shapes()
+            (world.interior_shapes(), world.interior_rows())
         } else {
-            world.shapes()
+            (world.shapes(), world.all_rows())
         };
         // The grid pays per ray, culling per shape: `Auto` walks the grid only where there
         // are 2.5 shapes per ray or more (the crossover of the vectorised culling, measured
@@ -204,9 +265,9 @@ impl Lidar {
                 && (world.broad_phase() == BroadPhase::Grid || 2 * g.shapes() >= 5 * self.rays)
         });
         if world.broad_phase() == BroadPhase::BruteForce {
-            for (i, o) in out.iter_mut().enumerate() {
+            for (i, o) in out[..self.rays].iter_mut().enumerate() {
                 let (d, inv) = self.ray(i);
-                for shape in rest {
+                for shape in rest.0 {
                     if let Some(t) = shape_hit(shape, p, d, inv).filter(|t| t < o) {
                         *o = t;
                     }
@@ -215,11 +276,13 @@ impl Lidar {
         } else if let Some(g) = grid {
             // The few shapes outside the grid first: their hits tighten the walk's exit.
             if !walls_done {
-                self.cast_shapes(world.boundary_shapes(), p, pose.yaw, heading, out);
+                let walls = (world.boundary_shapes(), world.boundary_rows());
+                self.cast_shapes(walls, p, pose.yaw, heading, out);
             }
-            self.cast_shapes(world.unbinned_shapes(), p, pose.yaw, heading, out);
+            let unbinned = (world.unbinned_shapes(), world.unbinned_rows());
+            self.cast_shapes(unbinned, p, pose.yaw, heading, out);
             let shapes = world.shapes();
-            for (i, o) in out.iter_mut().enumerate() {
+            for (i, o) in out[..self.rays].iter_mut().enumerate() {
                 let (d, inv) = self.ray(i);
                 g.cast(p, d, inv, self.range_max, o, |k| {
                     shape_hit(&shapes[k], p, d, inv)
@@ -229,26 +292,11 @@ impl Lidar {
             self.cast_shapes(rest, p, pose.yaw, heading, out);
         }
         if let Some(g) = world.grid() {
-            for (i, o) in out.iter_mut().enumerate() {
+            for (i, o) in out[..self.rays].iter_mut().enumerate() {
                 let limit = o.min(self.range_max);
                 if let Some(t) = g.ray_distance(p, self.ray(i).0, limit) {
                     *o = o.min(t);
                 }
-            }
-        }
-        let (range_min, range_max) = (self.range_min, self.range_max);
-        if self.noise_std > 0.0 {
-            let noise = Normal::new(0.0, self.noise_std).expect("σ ≥ 0");
-            for o in out.iter_mut() {
-                let r = o.min(range_max) + noise.sample(rng);
-                *o = r.clamp(range_min, range_max) + 0.0;
-            }
-        } else {
-            // `clamp` as `max` (range_min < range_max, checked on load), which vectorises.
-            // `+ 0.0` turns a −0.0 into +0.0 and changes nothing else: a ray that starts on
-            // a surface reads 0, and the broad phases must agree on it to the bit.
-            for o in out.iter_mut() {
-                *o = o.min(range_max).max(range_min) + 0.0;
             }
         }
     }
@@ -262,13 +310,21 @@ impl Lidar {
         )
     }
 
-    /// Tests `shapes` against the rays that can reach them (the same exact tests as
-    /// [`shape_hit`], on fewer rays, run by the kernels of [`crate::rays`]), in any order:
-    /// a reading is the least hit, and the kernels have no early exit an order could feed.
+    /// Tests `shapes` (their table `rows` beside them) against the rays that can reach them
+    /// (the same exact tests as [`shape_hit`], on fewer rays, run by the kernels of
+    /// [`crate::rays`]), in any order: a reading is the least hit, and the kernels have no
+    /// early exit an order could feed.
     #[inline(always)]
-    fn cast_shapes(&mut self, shapes: &[Shape], p: Vec2, yaw: f64, heading: Vec2, out: &mut [f64]) {
+    fn cast_shapes(
+        &mut self,
+        (shapes, rows): (&[Shape], Columns<'_>),
+        p: Vec2,
+        yaw: f64,
+        heading: Vec2,
+        out: &mut [f64],
+    ) {
         let mut cull = std::mem::take(&mut self.cull);
-        cull.run(shapes, p, yaw, heading, self.fov, self.range_max);
+        cull.run(rows, p, yaw, heading, self.fov, self.range_max);
         for (k, shape) in shapes.iter().enumerate() {
             if cull.skip[k] {
                 continue;
@@ -278,6 +334,12 @@ impl Lidar {
             } else {
                 self.rays_in(cull.lo[k], cull.hi[k])
             };
+            // Each run widened to whole blocks of rays, as the kernels want them (more rays,
+            // the same readings: see `rays`).
+            let mut runs = runs;
+            for (from, to) in &mut runs {
+                (*from, *to) = (*from / LANES * LANES, to.next_multiple_of(LANES));
+            }
             match shape {
                 Shape::Rect(r) => {
                     let o = r.to_local(p);
@@ -328,8 +390,10 @@ impl Lidar {
                 // Not a usable angle (a non-finite pose): test every ray.
                 return [(0, self.rays), (0, 0), (0, 0)];
             }
-            let first = ceil_small(x) - 1.0;
-            let last = floor_small(y) + 1.0;
+            // `floor` and `ceil` are one instruction each in the AVX2 and AVX-512 builds of
+            // the scan (a library call only on CPUs with neither).
+            let first = x.ceil() - 1.0;
+            let last = y.floor() + 1.0;
             let from = first.max(0.0);
             let to = (last + 1.0).min(n);
             if from < to {
