@@ -247,7 +247,7 @@ impl Neuron {
 
     /// The self-pulsation frequency (Hz), or `None` when the laser does not pulse on its
     /// own. Starts from rest with a small kick, lets 15 ns of transient pass and counts
-    /// spikes over the next 25 ns.
+    /// spikes over the next 25 ns (those that peak before the end).
     pub fn self_pulsation_frequency(&self) -> Result<Option<f64>> {
         Ok(self.free_run()?.0)
     }
@@ -272,7 +272,9 @@ impl Neuron {
             .spikes
             .iter()
             .map(|s| s.time)
-            .filter(|&t| t >= SETTLE)
+            // A spike still rising when the run ends is reported with the run's end as its
+            // time: not its peak, so it would shorten the last interval (by up to a period).
+            .filter(|&t| (SETTLE..SETTLE + WATCH).contains(&t))
             .collect();
         let f = if late.len() >= 3 {
             Some((late.len() - 1) as f64 / (late[late.len() - 1] - late[0]))

@@ -5,7 +5,7 @@
 
 use dfbsa::detect::{Detector, spikes_in_trace};
 use dfbsa::drive::{Pulse, PulseShape, PulseTrain};
-use dfbsa::integrate::rk4;
+use dfbsa::integrate::{Tolerances, rk4};
 use dfbsa::model::{State, Yamada};
 use dfbsa::neuron::{Neuron, Regime};
 use dfbsa::params::{Bias, DeviceParams};
@@ -150,6 +150,33 @@ fn self_pulsation_frequencies() {
         assert!(rel(f, ghz) < 0.01, "{ma} mA: {f} GHz");
     }
     assert_eq!(neuron(0.95).self_pulsation_frequency().unwrap(), None);
+}
+
+#[test]
+fn self_pulsation_frequency_ignores_a_spike_cut_off_by_the_end_of_the_run() {
+    // At 90 mA and rtol 3.5e-4 the 40 ns free run ends while a spike is still rising (the
+    // detector reports it with the run's end as its time); counted, it moved the figure by
+    // 6e-4 of itself. Converged (rtol 1e-6, and RK4 at 0.01 ps: 5.44318 GHz) it is 5.44316 GHz.
+    let n = Neuron::new(&DeviceParams::default(), Bias::MilliAmps(90.0)).unwrap();
+    let at = |rtol: f64| {
+        n.with_tolerances(Tolerances {
+            rtol,
+            ..Tolerances::default()
+        })
+        .self_pulsation_frequency()
+        .unwrap()
+        .unwrap()
+            / 1e9
+    };
+    let converged = at(1e-6);
+    assert!((converged - 5.44316).abs() < 2e-5, "{converged} GHz");
+    for rtol in [5e-4, 3.5e-4, 3e-4] {
+        let f = at(rtol);
+        assert!(
+            rel(f, converged) < 1e-4,
+            "rtol {rtol}: {f} GHz vs {converged}"
+        );
+    }
 }
 
 /// Spike time, peak and FWHM of the adaptive solution vs classical RK4 at dt = 0.01 ps.
