@@ -6,7 +6,8 @@
 //!
 //! Range reduction z = k·ln 2 + r with k = round(z / ln 2) and |r| ≤ ln 2 / 2 (Cody–Waite:
 //! ln 2 split in two so k·ln2_hi is exact), then e^r − 1 by its Taylor series to r¹³
-//! (truncation below 10⁻¹⁷ relative at |r| = ln 2 / 2) and e^z − 1 = 2^k·(e^r − 1) + (2^k − 1);
+//! (truncation below 10⁻¹⁷ relative at |r| = ln 2 / 2; Estrin's scheme, a shallow tree of
+//! fused multiply-adds, not Horner's chain) and e^z − 1 = 2^k·(e^r − 1) + (2^k − 1);
 //! for |z| < ln 2 / 2, k = 0 and the result is the series itself, so small arguments keep
 //! their relative accuracy. Below −50 the result is −1 to the last bit; above 709 it is +∞
 //! (e^z overflows at 709.78; every step that large is rejected anyway); NaN stays NaN. Agrees with the C library's `expm1` to a few ulp
@@ -30,23 +31,39 @@ pub(crate) fn exp_m1(z: f64) -> f64 {
     // which AVX2 lacks for 64-bit lanes).
     let ki = (shifted.to_bits() as i64).wrapping_sub(ROUND.to_bits() as i64);
     let r = (x - k * LN2_HI) - k * LN2_LO;
-    let mut p: f64 = 1.0 / 6_227_020_800.0; // 1/13!
-    for c in [
-        1.0 / 479_001_600.0,
-        1.0 / 39_916_800.0,
-        1.0 / 3_628_800.0,
-        1.0 / 362_880.0,
-        1.0 / 40_320.0,
-        1.0 / 5_040.0,
-        1.0 / 720.0,
-        1.0 / 120.0,
-        1.0 / 24.0,
-        1.0 / 6.0,
-        0.5,
+    // e^r − 1 = r·p(r), p(r) = Σ_{k=0}^{12} r^k/(k+1)!, by Estrin's scheme: pairs, quads and
+    // octets of terms combined with r², r⁴, r⁸, so the chain of dependent operations is five
+    // deep instead of Horner's twelve (the kernel of `crate::lanes` waits on it twice a step).
+    const C: [f64; 13] = [
         1.0,
-    ] {
-        p = p.mul_add(r, c);
-    }
+        0.5,
+        1.0 / 6.0,
+        1.0 / 24.0,
+        1.0 / 120.0,
+        1.0 / 720.0,
+        1.0 / 5_040.0,
+        1.0 / 40_320.0,
+        1.0 / 362_880.0,
+        1.0 / 3_628_800.0,
+        1.0 / 39_916_800.0,
+        1.0 / 479_001_600.0,
+        1.0 / 6_227_020_800.0,
+    ];
+    let r2 = r * r;
+    let r4 = r2 * r2;
+    let r8 = r4 * r4;
+    let q01 = C[1].mul_add(r, C[0]);
+    let q23 = C[3].mul_add(r, C[2]);
+    let q45 = C[5].mul_add(r, C[4]);
+    let q67 = C[7].mul_add(r, C[6]);
+    let q89 = C[9].mul_add(r, C[8]);
+    let q1011 = C[11].mul_add(r, C[10]);
+    let q0_3 = q23.mul_add(r2, q01);
+    let q4_7 = q67.mul_add(r2, q45);
+    let q8_11 = q1011.mul_add(r2, q89);
+    let q8_12 = C[12].mul_add(r4, q8_11);
+    let q0_7 = q4_7.mul_add(r4, q0_3);
+    let p = q8_12.mul_add(r8, q0_7);
     let q = p * r;
     let two_k = f64::from_bits(((ki + 1023) as u64) << 52);
     let v = two_k * q + (two_k - 1.0);
