@@ -108,10 +108,16 @@ impl StepInfo {
     }
 }
 
-/// φ₁(z) = (e^z − 1)/z from e = e^z − 1, with its limit 1 + z/2 near z = 0.
+/// φ₁(z) = (e^z − 1)/z from e = e^z − 1 and `inv_z` = 1/z, with its limit 1 + z/2 near
+/// z = 0. (1/z, not e/z: [`crate::lanes`] computes the division beside e^z − 1, not after it,
+/// and takes the same operations.)
 #[inline]
-fn phi1(e: f64, z: f64) -> f64 {
-    if z.abs() < 1e-8 { 1.0 + 0.5 * z } else { e / z }
+fn phi1(e: f64, z: f64, inv_z: f64) -> f64 {
+    if z.abs() < 1e-8 {
+        1.0 + 0.5 * z
+    } else {
+        e * inv_z
+    }
 }
 
 /// The start-coefficient steps over h/2 and h from one e^{ah/2} − 1 per component:
@@ -121,7 +127,7 @@ fn exp_half_and_full(y: &State, c: &Coeffs, h: f64) -> (State, State) {
     let f = |x: f64, a: f64, b: f64| {
         let z = 0.5 * a * h;
         let e = z.exp_m1();
-        let p = phi1(e, z);
+        let p = phi1(e, z, 1.0 / z);
         let p2 = p * (e + 2.0) * 0.5;
         let e2 = e * (e + 2.0);
         (x + x * e + b * 0.5 * h * p, x + x * e2 + b * h * p2)
@@ -145,7 +151,7 @@ fn exp_update(y: &State, c: &Coeffs, h: f64) -> State {
         // One exp_m1 gives both e^z = 1 + (e^z − 1) and φ₁(z).
         let z = a * h;
         let e = z.exp_m1();
-        x + x * e + b * h * phi1(e, z)
+        x + x * e + b * h * phi1(e, z, 1.0 / z)
     };
     State {
         n1: f(y.n1, c.a[0], c.b[0]),

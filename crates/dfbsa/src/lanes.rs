@@ -834,10 +834,14 @@ fn complete_all(b: &mut Batch) {
     );
 }
 
-/// φ₁(z) = (e^z − 1)/z from e = e^z − 1 (as in [`crate::integrate`]).
+/// φ₁(z) = (e^z − 1)/z from e = e^z − 1 and `inv_z` = 1/z (as in [`crate::integrate`]).
 #[inline(always)]
-fn phi1(e: f64, z: f64) -> f64 {
-    if z.abs() < 1e-8 { 1.0 + 0.5 * z } else { e / z }
+fn phi1(e: f64, z: f64, inv_z: f64) -> f64 {
+    if z.abs() < 1e-8 {
+        1.0 + 0.5 * z
+    } else {
+        e * inv_z
+    }
 }
 
 /// The step of [`crate::integrate`] for every lane: start coefficients, the half and full
@@ -865,8 +869,11 @@ fn step_all<const COMPLETE: bool>(b: &mut Batch, tol: &Tolerances) {
         let mut low = [0.0; 3];
         for i in 0..3 {
             let z = 0.5 * a0[i] * h;
+            // 1/z before e^z − 1 (not e/z after it): the division then runs beside the series
+            // instead of after it, on the step's chain of dependent operations.
+            let inv_z = 1.0 / z;
             let e = exp_m1(z);
-            let p = phi1(e, z);
+            let p = phi1(e, z, inv_z);
             let p2 = p * (e + 2.0) * 0.5;
             let e2 = e * (e + 2.0);
             half[i] = y[i] + y[i] * e + b0[i] * 0.5 * h * p;
@@ -887,8 +894,9 @@ fn step_all<const COMPLETE: bool>(b: &mut Batch, tol: &Tolerances) {
         let mut high = [0.0; 3];
         for i in 0..3 {
             let z = am[i] * h;
+            let inv_z = 1.0 / z;
             let e = exp_m1(z);
-            high[i] = y[i] + y[i] * e + bm[i] * h * phi1(e, z);
+            high[i] = y[i] + y[i] * e + bm[i] * h * phi1(e, z, inv_z);
         }
         // error_norm of crate::integrate.
         let e = |x0: f64, hi: f64, lo: f64, atol: f64| {
