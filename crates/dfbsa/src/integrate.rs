@@ -273,15 +273,10 @@ impl Integrator {
             let sm = piece.s_ext(drive, t + 0.5 * h);
             let cm = model.coeffs(&half, sm);
             let high = exp_update(y, &cm, h);
-            let err = error_norm(&self.tol, y, &high, &low);
-            if !err.is_finite() || err > 1.0 {
+            let margin = error_margin(&self.tol, y, &high, &low);
+            if rejects(margin) {
                 self.stats.rejected += 1;
-                let f = if err.is_finite() {
-                    (0.9 / err.sqrt()).max(0.2)
-                } else {
-                    0.1
-                };
-                self.h = h * f;
+                self.h = h * shrink(margin);
                 if self.h < 1e-20 {
                     return Err(Error::Integration(format!(
                         "integrator step size collapsed at t = {t:e} s (state {y:?})"
@@ -312,12 +307,7 @@ impl Integrator {
             *y = y_new;
             t = t_new;
             observe(&info);
-            // The error estimate is O(h²) (it measures the first-order step), hence ^½.
-            let grow = if err > 0.0 {
-                (0.9 / err.sqrt()).clamp(0.2, 4.0)
-            } else {
-                4.0
-            };
+            let grow = grow(margin);
             // A step cut short by an edge says nothing about the step size; keep the old one.
             if !hits_limit || h * grow > self.h {
                 self.h = (h * grow).min(h_max);
@@ -332,14 +322,45 @@ impl Integrator {
     }
 }
 
-#[inline]
-fn error_norm(tol: &Tolerances, y: &State, high: &State, low: &State) -> f64 {
-    let e = |x0: f64, hi: f64, lo: f64, atol: f64| {
-        (hi - lo).abs() / (atol + tol.rtol * x0.abs().max(hi.abs()))
+/// The inverse of the error norm: the smallest ratio, over N₁, N₂ and S, of a component's
+/// tolerance (`atol + rtol·max(|x₀|, |x|)`) to its error estimate (high minus low order);
+/// ∞ for no error, 0 for an infinite one; NaN components are passed over, as `f64::min`
+/// does. The step is accepted when the margin is at least 1. (The inverse, not the norm:
+/// the step-size factor is then 0.9·√margin, one division and a square root fewer on
+/// [`crate::lanes`]' chain of dependent operations from one step to the next, which
+/// computes the same.)
+#[inline(always)]
+pub(crate) fn error_margin(tol: &Tolerances, y: &State, high: &State, low: &State) -> f64 {
+    let m = |x0: f64, hi: f64, lo: f64, atol: f64| {
+        (atol + tol.rtol * x0.abs().max(hi.abs())) / (hi - lo).abs()
     };
-    e(y.n1, high.n1, low.n1, tol.atol_n)
-        .max(e(y.n2, high.n2, low.n2, tol.atol_n))
-        .max(e(y.s, high.s, low.s, tol.atol_s))
+    m(y.n1, high.n1, low.n1, tol.atol_n)
+        .min(m(y.n2, high.n2, low.n2, tol.atol_n))
+        .min(m(y.s, high.s, low.s, tol.atol_s))
+}
+
+/// True when a step with error margin `margin` ([`error_margin`]) is rejected (below 1, or
+/// NaN).
+#[inline(always)]
+pub(crate) fn rejects(margin: f64) -> bool {
+    margin < 1.0 || margin.is_nan()
+}
+
+/// The step-size factor after a rejected step: 0.9·√margin (the error estimate is O(h²):
+/// it measures the first-order step), at least 0.2; 0.1 for an infinite or NaN error.
+#[inline(always)]
+pub(crate) fn shrink(margin: f64) -> f64 {
+    if margin > 0.0 {
+        (0.9 * margin.sqrt()).max(0.2)
+    } else {
+        0.1
+    }
+}
+
+/// The step-size factor after an accepted step: 0.9·√margin within [0.2, 4] (4 for no error).
+#[inline(always)]
+pub(crate) fn grow(margin: f64) -> f64 {
+    (0.9 * margin.sqrt()).clamp(0.2, 4.0)
 }
 
 /// Classical fixed-step RK4 from `t0` to `t1` with step `dt` (the reference solution;

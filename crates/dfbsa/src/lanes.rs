@@ -21,7 +21,7 @@ use crate::detect::{OnlineDetector, Spike};
 use crate::drive::{Drive, Piece, PulseShape};
 use crate::error::{Error, Result};
 use crate::expm1::exp_m1;
-use crate::integrate::{Stats, StepInfo, Tolerances};
+use crate::integrate::{Stats, StepInfo, Tolerances, error_margin, grow, rejects, shrink};
 use crate::model::{CoeffConsts, Coeffs, State, Yamada};
 use crate::noise::Langevin;
 use crate::quiet::Linear;
@@ -469,8 +469,7 @@ impl<'a, D: Drive + ?Sized> Lane<'a, D> {
         on_step: &mut impl FnMut(usize, &StepInfo),
     ) -> Result<()> {
         let (h, hits_limit, limit) = self.step;
-        let err = b.err[l];
-        if !err.is_finite() || err > 1.0 {
+        if rejects(b.margin[l]) {
             self.stats.rejected += 1;
             self.h = h * b.shrink[l];
             if self.h < 1e-20 {
@@ -569,7 +568,8 @@ struct Batch {
     hi_n1: Lanes,
     hi_n2: Lanes,
     hi_s: Lanes,
-    err: Lanes,
+    /// The error margin (`crate::integrate::error_margin`).
+    margin: Lanes,
     /// Step-size factors after a rejection and after an accepted step.
     shrink: Lanes,
     grow: Lanes,
@@ -705,7 +705,6 @@ mod v {
     lanewise!(lt, Mask, |a: Lanes, b: Lanes| m(a < b));
     lanewise!(le, Mask, |a: Lanes, b: Lanes| m(a <= b));
     lanewise!(nonzero, Mask, |a: [u64; LANES]| m(a != 0));
-    lanewise!(finite, Mask, |a: Lanes| m(a.is_finite()));
     lanewise!(and, Mask, |a: Mask, b: Mask| a & b);
     lanewise!(or, Mask, |a: Mask, b: Mask| a | b);
     lanewise!(andnot, Mask, |a: Mask, b: Mask| a & !b);
@@ -748,9 +747,9 @@ fn piece_s_ext(b: &Batch, t: &Lanes) -> Lanes {
 #[inline(always)]
 fn complete_all(b: &mut Batch) {
     use v::*;
-    let (t, h, err) = (b.t, b.h, b.err);
-    // !err.is_finite() || err > 1.0
-    let reject = or(not(finite(err)), lt([1.0; LANES], err));
+    let (t, h) = (b.t, b.h);
+    // integrate::rejects: margin < 1 or NaN, i.e. not 1 <= margin.
+    let reject = not(le([1.0; LANES], b.margin));
     let h_rejected = mul(h, b.shrink);
     // Steps ending on their limit, and step-size collapse, are the driver's.
     let pre = or(
@@ -898,19 +897,24 @@ fn step_all<const COMPLETE: bool>(b: &mut Batch, tol: &Tolerances) {
             let e = exp_m1(z);
             high[i] = y[i] + y[i] * e + bm[i] * h * phi1(e, z, inv_z);
         }
-        // error_norm of crate::integrate.
-        let e = |x0: f64, hi: f64, lo: f64, atol: f64| {
-            (hi - lo).abs() / (atol + tol.rtol * x0.abs().max(hi.abs()))
-        };
-        let err = e(n1, high[0], low[0], tol.atol_n)
-            .max(e(n2, high[1], low[1], tol.atol_n))
-            .max(e(s, high[2], low[2], tol.atol_s));
-        b.err[l] = err;
-        // The step-size factors of crate::integrate after a rejected and an accepted step
-        // (the error estimate is O(h²), hence ^½).
-        let r = 0.9 / err.sqrt();
-        b.shrink[l] = if err.is_finite() { r.max(0.2) } else { 0.1 };
-        b.grow[l] = if err > 0.0 { r.clamp(0.2, 4.0) } else { 4.0 };
+        // The error margin and step-size factors of crate::integrate.
+        let margin = error_margin(
+            tol,
+            &State { n1, n2, s },
+            &State {
+                n1: high[0],
+                n2: high[1],
+                s: high[2],
+            },
+            &State {
+                n1: low[0],
+                n2: low[1],
+                s: low[2],
+            },
+        );
+        b.margin[l] = margin;
+        b.shrink[l] = shrink(margin);
+        b.grow[l] = grow(margin);
         for i in 0..3 {
             b.am[i][l] = am[i];
             b.bm[i][l] = bm[i];
