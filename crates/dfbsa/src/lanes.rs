@@ -124,15 +124,15 @@ pub fn simulate_lanes<D: Drive + ?Sized>(
             }
             continue;
         }
-        kernel(&mut batch, &opts.tol);
+        let events = kernel(&mut batch, &opts.tol);
         // Steps the kernel completed itself, shown in the order they were taken.
         for l in 0..LANES {
             if batch.accepted[l] != 0 {
                 on_step(batch.job[l], &batch.accepted_step(l));
             }
         }
-        // Most calls leave nothing to the driver (an OR over the lanes, which vectorises).
-        if batch.event.iter().fold(0, |a, &e| a | e) == EVENT_NONE {
+        // Most calls leave nothing to the driver.
+        if events == EVENT_NONE {
             continue;
         }
         for (l, slot) in lanes.iter_mut().enumerate() {
@@ -743,9 +743,10 @@ fn piece_s_ext(b: &Batch, t: &Lanes) -> Lanes {
 }
 
 /// [`Lane::complete`] and [`Lane::prepare`] for every lane whose step is ordinary, in the
-/// same operations; the others are left as they were, flagged for the driver.
+/// same operations; the others are left as they were, flagged for the driver. Returns the
+/// OR of the lanes' events (so [`EVENT_NONE`] when the driver has nothing to do).
 #[inline(always)]
-fn complete_all(b: &mut Batch) {
+fn complete_all(b: &mut Batch) -> u64 {
     use v::*;
     let (t, h) = (b.t, b.h);
     // integrate::rejects: margin < 1 or NaN, i.e. not 1 <= margin.
@@ -831,6 +832,9 @@ fn complete_all(b: &mut Batch) {
         [EVENT_COMPLETE; LANES],
         select_u(post, [EVENT_PREPARE; LANES], [EVENT_NONE; LANES]),
     );
+    // From the registers: the driver reading the stored events back right after the
+    // kernel's wide stores waited on them (a tenth of the run in `perf`).
+    b.event.iter().fold(0, |a, &e| a | e)
 }
 
 /// φ₁(z) = (e^z − 1)/z from e = e^z − 1 and `inv_z` = 1/z (as in [`crate::integrate`]).
@@ -847,7 +851,7 @@ fn phi1(e: f64, z: f64, inv_z: f64) -> f64 {
 /// first-order steps, midpoint coefficients, the second-order step and the error norm, in
 /// the same operations and order as there.
 #[inline(always)]
-fn step_all<const COMPLETE: bool>(b: &mut Batch, tol: &Tolerances) {
+fn step_all<const COMPLETE: bool>(b: &mut Batch, tol: &Tolerances) -> u64 {
     for l in 0..LANES {
         let (n1, n2, s, h) = (b.n1[l], b.n2[l], b.s[l], b.h[l]);
         let (its, c1v, c2v) = (b.inv_tau_s[l], b.c1v[l], b.c2v[l]);
@@ -926,28 +930,28 @@ fn step_all<const COMPLETE: bool>(b: &mut Batch, tol: &Tolerances) {
         b.y0_n2[l] = n2;
         b.y0_s[l] = s;
     }
-    if COMPLETE {
-        complete_all(b);
-    }
+    if COMPLETE { complete_all(b) } else { 0 }
 }
 
-fn step_plain<const COMPLETE: bool>(b: &mut Batch, tol: &Tolerances) {
+fn step_plain<const COMPLETE: bool>(b: &mut Batch, tol: &Tolerances) -> u64 {
     step_all::<COMPLETE>(b, tol)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,fma")]
-fn step_avx512<const COMPLETE: bool>(b: &mut Batch, tol: &Tolerances) {
+fn step_avx512<const COMPLETE: bool>(b: &mut Batch, tol: &Tolerances) -> u64 {
     step_all::<COMPLETE>(b, tol)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-fn step_avx2<const COMPLETE: bool>(b: &mut Batch, tol: &Tolerances) {
+fn step_avx2<const COMPLETE: bool>(b: &mut Batch, tol: &Tolerances) -> u64 {
     step_all::<COMPLETE>(b, tol)
 }
 
-type Kernel = fn(&mut Batch, &Tolerances);
+/// A kernel: one attempted step of every lane; with [`complete_all`], returns the OR of the
+/// lanes' events (0 without).
+type Kernel = fn(&mut Batch, &Tolerances) -> u64;
 
 /// The widest kernel this CPU runs, with and without [`complete_all`] (the second for
 /// batches without a fast lane, where the driver completes every step and reads only the
