@@ -1,5 +1,6 @@
 //! e^z − 1 without branches or library calls, so that a loop over lanes of it vectorises
-//! ([`crate::lanes`]), and the same function in the one-laser integrator gives the same bits.
+//! ([`crate::lanes`]). (The one-laser integrator keeps the library's `exp_m1`; the two agree
+//! to a few ulp, so lanes and one laser agree to rounding, not to the bit.)
 //!
 //! The series is evaluated with fused multiply-adds (`mul_add`, exactly rounded, so every
 //! CPU gives the same bits; the lanes' kernels are compiled where the CPU has FMA units).
