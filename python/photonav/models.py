@@ -30,12 +30,18 @@ class Actor:
         return self._core.h2
 
     @property
+    def obs_dim(self):
+        """Raw observation values the Actor reads (24, plus 20 per earlier scan)."""
+        return self._core.obs_dim
+
+    @property
     def metadata(self):
         """Every setting of the Actor, from the model file."""
         return self._core.metadata()
 
     def act(self, obs):
-        """Raw observations ``[B, 24]`` (or one ``[24]``) → ``(actions, currents, spikes)``.
+        """Raw observations ``[B, obs_dim]`` (or one ``[obs_dim]``; 24 without an
+        observation history) → ``(actions, currents, spikes)``.
 
         ``actions`` is ``[B, 2]`` float32; the layer-2 input currents and spikes are
         ``[B, T, h2]`` (float32 and bool), time-major as in ``photonav act``. A single
@@ -46,7 +52,8 @@ class Actor:
         if single:
             o = o[None, :]
         if o.ndim != 2:
-            raise ValueError(f"obs: shape {np.shape(obs)}, expected (24,) or (batch, 24)")
+            d = self._core.obs_dim
+            raise ValueError(f"obs: shape {np.shape(obs)}, expected ({d},) or (batch, {d})")
         actions, currents, spikes = self._core.act(np.ascontiguousarray(o))
         if single:
             return actions[0], currents[0], spikes[0]

@@ -2,7 +2,7 @@
 //! runs it ([`snn::SpikingActor::act_with_taps`]), so the numbers are the CLI's.
 
 use crate::error::{Error, invalid};
-use snn::{ACTION_DIM, OBS_DIM, SpikingActor};
+use snn::{ACTION_DIM, SpikingActor};
 
 /// Actions and layer-2 taps of a batch.
 #[derive(Clone, Debug, PartialEq)]
@@ -21,20 +21,22 @@ pub struct BatchTaps {
     pub spikes: Vec<bool>,
 }
 
-/// Runs `obs` (`batch` rows of 24 raw values) through the Actor. Non-finite values are
+/// Runs `obs` (`batch` rows of the Actor's raw observation width, 24 without history)
+/// through the Actor. Non-finite values are
 /// errors naming the row and column.
 pub fn act_batch(actor: &mut SpikingActor, obs: &[f32], batch: usize) -> Result<BatchTaps, Error> {
-    if obs.len() != batch * OBS_DIM {
+    let d = actor.config.obs_dim();
+    if obs.len() != batch * d {
         return Err(invalid(format!(
-            "observations have {} values for {batch} rows, expected {batch} × {OBS_DIM}",
+            "observations have {} values for {batch} rows, expected {batch} × {d}",
             obs.len()
         )));
     }
     if let Some(k) = obs.iter().position(|v| !v.is_finite()) {
         return Err(invalid(format!(
             "observation row {}, value {} is {}: observations must be finite",
-            k / OBS_DIM,
-            k % OBS_DIM,
+            k / d,
+            k % d,
             obs[k]
         )));
     }
@@ -47,7 +49,7 @@ pub fn act_batch(actor: &mut SpikingActor, obs: &[f32], batch: usize) -> Result<
         currents: Vec::with_capacity(batch * steps * h2),
         spikes: Vec::with_capacity(batch * steps * h2),
     };
-    for row in obs.chunks_exact(OBS_DIM) {
+    for row in obs.chunks_exact(d) {
         let taps = actor.act_with_taps(row);
         out.actions.extend_from_slice(&taps.action);
         out.currents.extend_from_slice(&taps.layer2_current);

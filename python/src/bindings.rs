@@ -498,6 +498,13 @@ impl PyActor {
         self.actor.config.h2
     }
 
+    /// Raw observation values the Actor reads: 24, plus 20 per earlier scan of its
+    /// observation history.
+    #[getter]
+    fn obs_dim(&self) -> usize {
+        self.actor.config.obs_dim()
+    }
+
     /// The model file's metadata (every setting of the Actor).
     fn metadata(&self) -> std::collections::BTreeMap<String, String> {
         self.actor.metadata()
@@ -515,14 +522,11 @@ impl PyActor {
         Bound<'py, PyArray3<bool>>,
     )> {
         let shape = obs.shape().to_vec();
-        if shape[1] != snn::OBS_DIM {
+        let d = self.actor.config.obs_dim();
+        if shape[1] != d {
             return Err(shape_err(
                 "obs",
-                format!(
-                    "shape {shape:?}, expected [batch, {}] (or [{}])",
-                    snn::OBS_DIM,
-                    snn::OBS_DIM
-                ),
+                format!("shape {shape:?}, expected [batch, {d}] (or [{d}])"),
             ));
         }
         let o: Vec<f32> = obs.as_array().iter().copied().collect();

@@ -167,7 +167,7 @@ pub fn evaluate(
         stats: LoopStats::default(),
         error: None,
     };
-    navsim::episode::check_obs_width(env, snn::OBS_DIM)?;
+    navsim::episode::fit_observation(env, actor.config.history, actor.config.obs_dim())?;
     let mut results = Vec::with_capacity(episodes);
     // The batch-1 path: the same numbers as `SpikingActor::act_with_layer2`.
     let mut fast = actor.inference();

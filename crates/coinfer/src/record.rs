@@ -79,7 +79,7 @@ pub fn record_task(
     env: &mut Env,
     max_steps: Option<usize>,
 ) -> Result<Recording> {
-    navsim::episode::check_obs_width(env, snn::OBS_DIM)?;
+    navsim::episode::fit_observation(env, actor.config.history, actor.config.obs_dim())?;
     env.reset_task()?;
     let p = env.pose();
     let g = env.goal();

@@ -47,7 +47,7 @@ pub fn evaluate_model(opts: &EvalOptions) -> Result<EvalSummary> {
     let mut actor = load_actor(opts)?;
     if scenario.spec.task.is_some() {
         let mut policy = crate::suite::policy(Some(&actor), scenario.spec.lidar.sectors);
-        return task_summary(&scenario, opts.episodes, &mut policy, Some(snn::OBS_DIM));
+        return task_summary(&scenario, opts.episodes, &mut policy, Some(&actor.config));
     }
     Ok(td3::evaluate(
         &mut actor,
@@ -76,9 +76,9 @@ fn task_summary(
     scenario: &Scenario,
     episodes: usize,
     policy: &mut crate::suite::DynPolicy<'_>,
-    obs_width: Option<usize>,
+    actor: Option<&snn::ActorConfig>,
 ) -> Result<EvalSummary> {
-    let eps = crate::suite::run_task_episodes(scenario, episodes, policy, obs_width)?;
+    let eps = crate::suite::run_task_episodes(scenario, episodes, policy, actor)?;
     let results: Vec<_> = eps.iter().map(|e| e.as_episode_result()).collect();
     Ok(navsim::episode::summarise(&results))
 }

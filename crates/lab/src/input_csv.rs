@@ -1,15 +1,15 @@
-//! Input rows from CSV files: observations for the Actor (`photonav act --obs`: [`OBS_DIM`]
-//! raw values per row, 20 LiDAR sectors in m, goal distance in m, heading in rad, v, ω) and
-//! actions for the world (`photonav sim --actions`: `a0,a1` per row).
+//! Input rows from CSV files: observations for the Actor (`photonav act --obs`: the Actor's
+//! raw values per row, 20 LiDAR sectors in m, goal distance in m, heading in rad, v, ω, then
+//! 20 sectors per earlier scan of its observation history) and actions for the world
+//! (`photonav sim --actions`: `a0,a1` per row).
 
 use anyhow::{Context, Result, bail};
-use snn::OBS_DIM;
 use std::path::Path;
 
-/// Parses observation rows: 24 comma-separated finite numbers per line. Blank lines are
-/// skipped; a first line that is not all numbers is taken as a header. Errors name the file
-/// and line.
-pub fn parse_obs_csv(text: &str, path: &Path) -> Result<Vec<[f32; OBS_DIM]>> {
+/// Parses observation rows: `width` comma-separated finite numbers per line (24 for the
+/// paper's Actor). Blank lines are skipped; a first line that is not all numbers is taken as
+/// a header. Errors name the file and line.
+pub fn parse_obs_csv(text: &str, path: &Path, width: usize) -> Result<Vec<Vec<f32>>> {
     let mut rows = Vec::new();
     let mut first = true;
     let mut reader = csv::ReaderBuilder::new()
@@ -30,13 +30,13 @@ pub fn parse_obs_csv(text: &str, path: &Path) -> Result<Vec<[f32; OBS_DIM]>> {
         }
         let line = record.position().map_or(0, csv::Position::line);
         let at = format!("{}:{line}", path.display());
-        if fields.len() != OBS_DIM {
+        if fields.len() != width {
             bail!(
-                "{at}: expected {OBS_DIM} comma-separated values, found {}",
+                "{at}: expected {width} comma-separated values (the model's observation), found {}",
                 fields.len()
             );
         }
-        let mut row = [0.0; OBS_DIM];
+        let mut row = vec![0.0; width];
         for (k, (v, f)) in values.iter().zip(&fields).enumerate() {
             match v {
                 Some(x) if x.is_finite() => row[k] = *x,
@@ -103,6 +103,7 @@ pub fn read_actions(path: &Path) -> Result<Vec<[f64; 2]>> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use snn::OBS_DIM;
 
     fn row(v: f32) -> String {
         vec![v.to_string(); OBS_DIM].join(",")
@@ -113,29 +114,34 @@ mod tests {
         let p = Path::new("o.csv");
         let header: Vec<String> = (0..OBS_DIM).map(|i| format!("x{i}")).collect();
         let text = format!("{}\n{}\n\n{}\n", header.join(","), row(1.5), row(-0.25));
-        let rows = parse_obs_csv(&text, p).unwrap();
+        let rows = parse_obs_csv(&text, p, OBS_DIM).unwrap();
         assert_eq!(rows.len(), 2);
         assert_eq!((rows[0][0], rows[1][23]), (1.5, -0.25));
-        assert_eq!(parse_obs_csv(&row(2.0), p).unwrap().len(), 1);
+        assert_eq!(parse_obs_csv(&row(2.0), p, OBS_DIM).unwrap().len(), 1);
+        // A model with one earlier scan reads 44 values: a 24-value row is an error.
+        let e = parse_obs_csv(&row(2.0), p, 44).unwrap_err().to_string();
+        assert!(e.contains("expected 44") && e.contains("found 24"), "{e}");
     }
 
     #[test]
     fn bad_rows_name_file_and_line() {
         let p = Path::new("obs.csv");
-        let e = parse_obs_csv(&format!("{}\n1,2,3\n", row(1.0)), p)
+        let e = parse_obs_csv(&format!("{}\n1,2,3\n", row(1.0)), p, OBS_DIM)
             .unwrap_err()
             .to_string();
         assert!(e.contains("obs.csv:2") && e.contains("found 3"), "{e}");
         let mut bad = vec!["1".to_string(); OBS_DIM];
         bad[4] = "abc".into();
-        let e = parse_obs_csv(&format!("{}\n{}\n", row(1.0), bad.join(",")), p)
+        let e = parse_obs_csv(&format!("{}\n{}\n", row(1.0), bad.join(",")), p, OBS_DIM)
             .unwrap_err()
             .to_string();
         assert!(
             e.contains("obs.csv:2") && e.contains("value 5") && e.contains("abc"),
             "{e}"
         );
-        let e = parse_obs_csv("a,b\n\n", p).unwrap_err().to_string();
+        let e = parse_obs_csv("a,b\n\n", p, OBS_DIM)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("no observation rows"), "{e}");
     }
 

@@ -283,10 +283,11 @@ fn collect(
     let normal = rand_distr::Normal::new(0.0, noise.max(0.0)).expect("σ ≥ 0");
     let mut policy = ActorInference::new(actor);
     let mut rows: Vec<f32> = Vec::new();
-    let mut obs32 = Vec::with_capacity(snn::OBS_DIM);
+    mix.set_history(actor.config.history);
+    let mut obs32 = Vec::with_capacity(actor.config.obs_dim());
     for _ in 0..episodes {
         let mut ep = mix.next_episode(None)?;
-        navsim::episode::check_obs_width(&ep.env, snn::OBS_DIM)?;
+        navsim::episode::check_obs_width(&ep.env, actor.config.obs_dim())?;
         let full = std::cell::Cell::new(false);
         navsim::episode::run_episode(
             &mut ep.env,

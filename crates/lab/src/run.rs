@@ -167,7 +167,7 @@ fn evaluate_with_tracks(
     on: &mut dyn FnMut(RunEvent),
 ) -> Result<(EvalSummary, Vec<WorldFigure>)> {
     let mut env = Env::new(scenario.clone(), seed);
-    navsim::episode::check_obs_width(&env, snn::OBS_DIM)?;
+    navsim::episode::fit_observation(&mut env, actor.config.history, actor.config.obs_dim())?;
     let mut results = Vec::with_capacity(episodes);
     let mut panels = Vec::new();
     for k in 0..episodes {

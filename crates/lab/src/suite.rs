@@ -251,11 +251,13 @@ pub fn policy(
 }
 
 /// Runs `episodes` episodes of the scenario's `[task]`: episode `k` with `[task].seed + k`.
+/// With `actor` (the model's config) each environment observes what that Actor reads;
+/// `None` is for the goal seeker.
 pub fn run_task_episodes(
     scenario: &Scenario,
     episodes: usize,
     policy: &mut DynPolicy<'_>,
-    obs_width: Option<usize>,
+    actor: Option<&snn::ActorConfig>,
 ) -> Result<Vec<TaskEpisode>> {
     let Some(task) = scenario.spec.task.clone() else {
         bail!(
@@ -278,8 +280,8 @@ pub fn run_task_episodes(
             },
             0,
         );
-        if let Some(w) = obs_width {
-            navsim::episode::check_obs_width(&env, w)?;
+        if let Some(c) = actor {
+            navsim::episode::fit_observation(&mut env, c.history, c.obs_dim())?;
         }
         env.reset_task()?;
         let t_opt = optimal_time(&env)?;
@@ -313,7 +315,7 @@ fn run_file(
     let scenario = Scenario::from_file(file)?;
     let sectors = scenario.spec.lidar.sectors;
     let mut p = policy(actor, sectors);
-    run_task_episodes(&scenario, episodes, &mut p, actor.map(|_| snn::OBS_DIM))
+    run_task_episodes(&scenario, episodes, &mut p, actor.map(|a| &a.config))
 }
 
 /// Runs the suite.

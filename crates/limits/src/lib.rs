@@ -77,6 +77,8 @@ pub enum LimitError {
 pub const RAYS: Limit = Limit::new("RAYS", "LiDAR rays", 100_000);
 /// Spiking time steps T per control step (the project uses 1).
 pub const SNN_STEPS: Limit = Limit::new("SNN_STEPS", "spiking time steps T", 10_000);
+/// Earlier LiDAR scans stacked into an observation (the project uses 0 or 1).
+pub const OBS_HISTORY: Limit = Limit::new("OBS_HISTORY", "earlier scans in an observation", 64);
 /// Width of one hidden layer, Actor or Critic (the project uses 128 and 800).
 pub const HIDDEN: Limit = Limit::new("HIDDEN", "hidden-layer neurons", 65_536);
 /// Transitions in the replay buffer (the project uses 1e6).

@@ -72,6 +72,8 @@ pub struct Env {
     goal_radius: Option<f64>,
     readings: Vec<f64>,
     obs: Vec<f64>,
+    /// Earlier scans whose sectors follow the present observation ([`Env::set_history`]).
+    history: usize,
 }
 
 impl Env {
@@ -96,16 +98,40 @@ impl Env {
             goal_radius: None,
             readings: vec![0.0; rays],
             obs: vec![0.0; obs_len],
+            history: 0,
         }
     }
 
-    /// Length of an observation: `sectors + 4`.
+    /// Appends the sector minima of the `scans` earlier scans to every observation, the
+    /// latest first: a reactive policy then sees how the scene moved (0, the default, is
+    /// the paper's observation). At a reset every earlier scan is the first one, as if the
+    /// robot had stood there. Takes effect from the next reset.
+    ///
+    /// # Errors
+    /// [`NavError::Invalid`] (key `obs_history`) past [`limits::OBS_HISTORY`].
+    pub fn set_history(&mut self, scans: usize) -> Result<(), NavError> {
+        limits::OBS_HISTORY
+            .check(scans as u64)
+            .map_err(|e| NavError::invalid(&self.scenario.source, "obs_history", e.to_string()))?;
+        self.history = scans;
+        let s = self.lidar.sectors;
+        self.obs.resize(s + EXTRA_OBS + scans * s, 0.0);
+        Ok(())
+    }
+
+    /// Earlier scans carried in each observation (see [`Env::set_history`]).
+    pub fn history(&self) -> usize {
+        self.history
+    }
+
+    /// Length of an observation: `sectors + 4`, plus `sectors` per earlier scan.
     pub fn obs_dim(&self) -> usize {
         self.obs.len()
     }
 
     /// The current observation: sector minima (m), goal distance (m), heading error to the
-    /// goal (rad, in `[-π, π]`), the previous `v` (m/s) and `ω` (rad/s).
+    /// goal (rad, in `[-π, π]`), the previous `v` (m/s) and `ω` (rad/s); then, with a
+    /// history, the sector minima of the earlier scans, latest first.
     pub fn obs(&self) -> &[f64] {
         &self.obs
     }
@@ -236,6 +262,11 @@ impl Env {
         self.w = 0.0;
         self.steps = 0;
         self.observe();
+        // No earlier scan yet: each history slot holds this first one.
+        let (s, base) = (self.lidar.sectors, self.lidar.sectors + EXTRA_OBS);
+        for k in 0..self.history {
+            self.obs.copy_within(0..s, base + k * s);
+        }
         Ok(&self.obs)
     }
 
@@ -327,8 +358,15 @@ impl Env {
         }
     }
 
-    /// Scans and fills the observation.
+    /// Scans and fills the observation (the present sectors move into the history first).
     fn observe(&mut self) {
+        let s = self.lidar.sectors;
+        if self.history > 0 {
+            let base = s + EXTRA_OBS;
+            self.obs
+                .copy_within(base..base + (self.history - 1) * s, base + s);
+            self.obs.copy_within(0..s, base);
+        }
         self.lidar.scan_facing(
             &self.world,
             self.pose,
@@ -336,7 +374,6 @@ impl Env {
             &mut self.rng,
             &mut self.readings,
         );
-        let s = self.lidar.sectors;
         self.lidar
             .reduce_sectors(&self.readings, &mut self.obs[..s]);
         let to_goal = self.goal - self.pose.position();

@@ -111,13 +111,23 @@ pub fn check_obs_width(env: &Env, expected: usize) -> Result<(), NavError> {
     if got == expected {
         return Ok(());
     }
+    // Each earlier scan repeats the sectors, so the width counts them 1 + history times.
+    let scans = 1 + env.history();
     Err(NavError::ObservationWidth {
         scenario: env.scenario().source.clone(),
         got,
-        sectors: got.saturating_sub(EXTRA_OBS),
+        sectors: env.lidar().sectors,
         expected,
-        expected_sectors: expected.saturating_sub(EXTRA_OBS),
+        expected_sectors: expected.saturating_sub(EXTRA_OBS) / scans,
     })
+}
+
+/// Sets `env` to carry `history` earlier scans ([`Env::set_history`]), then checks that
+/// its observations have the `width` values a policy reads ([`check_obs_width`]). Call it
+/// before the first reset of an environment a trained model will drive.
+pub fn fit_observation(env: &mut Env, history: usize, width: usize) -> Result<(), NavError> {
+    env.set_history(history)?;
+    check_obs_width(env, width)
 }
 
 /// The dense progress bonus of a training step: `weight × (distance before − distance
@@ -127,7 +137,8 @@ pub fn progress_bonus(weight: f32, distance_before: f32, distance_after: f32) ->
     weight * (distance_before - distance_after)
 }
 
-/// The goal distance inside an observation (the first value after the sectors).
-pub fn goal_distance(obs: &[f32]) -> f32 {
-    obs[obs.len() - EXTRA_OBS]
+/// The goal distance inside an observation of a LiDAR with `sectors` sectors (the first
+/// value after them; an observation history follows the four extra values).
+pub fn goal_distance(obs: &[f32], sectors: usize) -> f32 {
+    obs[sectors]
 }

@@ -211,6 +211,8 @@ pub struct WorldMix {
     sources: Vec<WorldSource>,
     cumulative: Vec<f64>,
     lidar_noise_std: Option<f64>,
+    /// Earlier scans in each observation ([`Env::set_history`]).
+    history: usize,
     rng: ChaCha8Rng,
 }
 
@@ -291,6 +293,7 @@ impl WorldMix {
             sources: entries.into_iter().map(|(s, _)| s).collect(),
             cumulative,
             lidar_noise_std,
+            history: 0,
             rng: {
                 let mut rng = ChaCha8Rng::seed_from_u64(seed);
                 rng.set_stream(MIX_STREAM);
@@ -314,6 +317,12 @@ impl WorldMix {
             .unwrap_or(self.cumulative.len() - 1)
     }
 
+    /// Every episode's environment carries `scans` earlier scans in its observation
+    /// ([`Env::set_history`]; checked when the next episode is drawn).
+    pub fn set_history(&mut self, scans: usize) {
+        self.history = scans;
+    }
+
     /// The next training episode: an entry drawn by weight, its world (generated afresh for
     /// a generator), and a reset with goals within `goal_radius` of the start.
     pub fn next_episode(&mut self, goal_radius: Option<f64>) -> Result<MixEpisode, NavError> {
@@ -335,6 +344,7 @@ impl WorldMix {
                 .collision_distance
                 .max(scenario.spec.robot.radius);
             let mut env = Env::new(scenario, self.rng.random());
+            env.set_history(self.history)?;
             env.set_goal_radius(goal_radius);
             for _ in 0..REACH_TRIES {
                 env.reset()?;

@@ -275,3 +275,45 @@ fn the_episode_runner_counts_reward_steps_and_stops_at_max_steps() {
     assert_eq!(e, "no action");
     assert_eq!(env.steps(), steps_before);
 }
+
+/// An observation history repeats, slot by slot, what an Env without one observed one and
+/// two steps earlier; after a reset every slot holds the first scan. The two Envs share a
+/// seed, so the same actions give the same scans (LiDAR noise included).
+#[test]
+fn history_holds_the_earlier_scans_of_a_plain_env() {
+    let mut sc = arena();
+    sc.spec.lidar.noise_std = 0.01;
+    let (mut plain, mut hist) = (Env::new(sc.clone(), 3), Env::new(sc, 3));
+    hist.set_history(2).unwrap();
+    assert_eq!((plain.obs_dim(), hist.obs_dim()), (24, 64));
+    let mut seen: Vec<Vec<f64>> = Vec::new();
+    for episode in 0..2 {
+        plain.reset().unwrap();
+        hist.reset().unwrap();
+        seen.clear();
+        for t in 0..40 {
+            let o = hist.obs();
+            assert_eq!(&o[..24], plain.obs(), "episode {episode}, step {t}");
+            seen.push(plain.obs()[..20].to_vec());
+            for k in 1..=2 {
+                // k steps back, or the first scan of the episode before that.
+                let back = &seen[seen.len().saturating_sub(k + 1)];
+                assert_eq!(
+                    &o[24 + (k - 1) * 20..24 + k * 20],
+                    &back[..],
+                    "step {t}, slot {k}"
+                );
+            }
+            let a = [0.6, if t % 7 < 3 { 0.8 } else { -0.5 }];
+            if plain.step(a).done() | hist.step(a).done() {
+                break;
+            }
+        }
+    }
+    assert!(
+        hist.set_history(1_000_000)
+            .unwrap_err()
+            .to_string()
+            .contains("obs_history")
+    );
+}

@@ -150,11 +150,18 @@ pub struct Controller {
     odom: Option<([f64; 3], f64)>,
     goal: Option<[f64; 2]>,
     prev: [f64; 2],
+    /// The sectors of the Actor's earlier control steps, latest first (its observation
+    /// history; empty without one), and whether they hold a run of steps yet.
+    past: Vec<f32>,
+    past_valid: bool,
+    obs: Vec<f32>,
 }
 
 impl Controller {
-    /// A controller driving with `actor` (which must read 20 sectors + 4).
+    /// A controller driving with `actor` (which reads 20 sectors + 4, then 20 sectors per
+    /// earlier control step of its observation history).
     pub fn new(actor: SpikingActor, settings: DriveSettings) -> Self {
+        let (history, width) = (actor.config.history, actor.config.obs_dim());
         Controller {
             actor,
             settings,
@@ -162,6 +169,9 @@ impl Controller {
             odom: None,
             goal: None,
             prev: [0.0; 2],
+            past: vec![0.0; history * SECTORS],
+            past_valid: false,
+            obs: vec![0.0; width],
         }
     }
 
@@ -285,7 +295,9 @@ impl Controller {
                 }
             }
             Err(hold) => {
+                // A hold stops the robot: the next command starts afresh, as an episode does.
                 self.prev = [0.0; 2];
+                self.past_valid = false;
                 Command {
                     linear: 0.0,
                     angular: 0.0,
@@ -314,7 +326,7 @@ impl Controller {
             self.goal = None;
             return Err(Hold::Reached(goal));
         }
-        let mut obs = [0.0f32; OBS_DIM];
+        let obs = &mut self.obs;
         for (o, s) in obs.iter_mut().zip(sectors) {
             *o = *s as f32;
         }
@@ -322,12 +334,29 @@ impl Controller {
         obs[SECTORS + 1] = wrap_angle(dy.atan2(dx) - yaw) as f32;
         obs[SECTORS + 2] = self.prev[0] as f32;
         obs[SECTORS + 3] = self.prev[1] as f32;
+        // The history, as navsim's Env keeps it: at the first step every slot is this scan.
+        let (now_sectors, past) = obs.split_at_mut(OBS_DIM);
+        for k in 0..self.past.len() / SECTORS {
+            let src = if self.past_valid {
+                &self.past[k * SECTORS..(k + 1) * SECTORS]
+            } else {
+                &now_sectors[..SECTORS]
+            };
+            past[k * SECTORS..(k + 1) * SECTORS].copy_from_slice(src);
+        }
         if !obs.iter().all(|v| v.is_finite()) {
             return Err(Hold::NotFinite);
         }
-        let a = self.actor.act(&obs);
+        let a = self.actor.act(obs);
         if !a.iter().all(|v| v.is_finite()) {
             return Err(Hold::NotFinite);
+        }
+        if !self.past.is_empty() {
+            // Shift one step back: this scan becomes the latest earlier one.
+            let n = self.past.len();
+            self.past[..SECTORS].copy_from_slice(&obs[..SECTORS]);
+            self.past[SECTORS..].copy_from_slice(&obs[OBS_DIM..OBS_DIM + n - SECTORS]);
+            self.past_valid = true;
         }
         Ok(navsim::action_to_velocity([
             f64::from(a[0]),
@@ -411,6 +440,38 @@ mod tests {
         let (v, w) = navsim::action_to_velocity([f64::from(a[0]), f64::from(a[1])]);
         let cmd = c.step(0.1);
         assert_eq!((cmd.linear, cmd.angular), (v * 0.22, w * 2.0));
+    }
+
+    /// With an observation history, the first command sees its own scan in every earlier
+    /// slot (as navsim's Env after a reset), the next one the scan of the step before.
+    #[test]
+    fn history_carries_the_scan_of_the_step_before() {
+        let cfg = ActorConfig {
+            history: 1,
+            ..ActorConfig::default()
+        };
+        let mut reference = SpikingActor::with_seed(cfg.clone(), 3);
+        let mut c = Controller::new(SpikingActor::with_seed(cfg, 3), DriveSettings::default());
+        let (near, far) = (vec![1.5f32; 180], vec![3.0f32; 180]);
+        c.on_scan(&scan("base_scan", &near), 0.0).unwrap();
+        c.on_odom(&odom(0.0, 0.0, 0.0), 0.0).unwrap();
+        c.on_goal(&goal(3.0, 1.0)).unwrap();
+        let mut obs = vec![1.5f32; 44];
+        obs[20] = 10f64.sqrt() as f32;
+        obs[21] = 1f64.atan2(3.0) as f32;
+        obs[22] = 0.0;
+        obs[23] = 0.0;
+        let a = reference.act(&obs);
+        let (v, w) = navsim::action_to_velocity([f64::from(a[0]), f64::from(a[1])]);
+        let cmd = c.step(0.05);
+        assert_eq!((cmd.linear, cmd.angular), (v, w));
+        c.on_scan(&scan("base_scan", &far), 0.06).unwrap();
+        obs[..20].fill(3.0);
+        (obs[22], obs[23]) = (v as f32, w as f32);
+        let a = reference.act(&obs);
+        let (v2, w2) = navsim::action_to_velocity([f64::from(a[0]), f64::from(a[1])]);
+        let cmd = c.step(0.1);
+        assert_eq!((cmd.linear, cmd.angular), (v2, w2));
     }
 
     #[test]

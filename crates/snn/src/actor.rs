@@ -1,6 +1,6 @@
 //! The spiking Actor: `fc1 → LIF → fc2 → LIF → fc3 → mean over T → tanh`.
 
-use crate::encoding::{InputEncoding, OBS_DIM, default_input_scale, encode};
+use crate::encoding::{self, InputEncoding, OBS_DIM, default_input_scale, encode};
 use nn::{Dense, Lif, Param, Surrogate, activation};
 use rand::{Rng, RngCore};
 use rand_distr::{Distribution, StandardNormal};
@@ -32,6 +32,21 @@ pub struct ActorConfig {
     /// LiDAR sector readings are clamped to at most this many metres before scaling
     /// (`None`: the full range). See [`crate::encoding::scale_row`].
     pub lidar_clip: Option<f32>,
+    /// Earlier scans whose sectors the observation carries after its 24 values (0: the
+    /// paper's observation). See [`crate::encoding::obs_dim`].
+    pub history: usize,
+}
+
+impl ActorConfig {
+    /// Width of the raw observation this Actor reads: 24, plus 20 per earlier scan.
+    pub fn obs_dim(&self) -> usize {
+        encoding::obs_dim(self.history)
+    }
+
+    /// Width of `fc1`'s input.
+    pub fn input_dim(&self) -> usize {
+        encoding::input_dim(self.encoding, self.history)
+    }
 }
 
 impl Default for ActorConfig {
@@ -47,6 +62,7 @@ impl Default for ActorConfig {
             encoding: InputEncoding::Direct,
             input_scale: default_input_scale(),
             lidar_clip: None,
+            history: 0,
         }
     }
 }
@@ -75,7 +91,7 @@ impl Cache {
         }
         let t = cfg.steps;
         self.batch = batch;
-        self.x.resize(batch * cfg.encoding.input_dim(), 0.0);
+        self.x.resize(batch * cfg.input_dim(), 0.0);
         self.i1.resize(batch * cfg.h1, 0.0);
         for v in [&mut self.u1, &mut self.s1] {
             v.resize(t * batch * cfg.h1, 0.0);
@@ -187,7 +203,7 @@ impl SpikingActor {
     /// `W ≥ 0` when constrained (as the PyTorch reference does). See
     /// [`SpikingActor::calibrate_firing`] to set the starting firing rate from data.
     pub fn new(config: ActorConfig, rng: &mut impl Rng) -> Self {
-        let fc1 = Dense::new(config.encoding.input_dim(), config.h1, false, rng);
+        let fc1 = Dense::new(config.input_dim(), config.h1, false, rng);
         let fc2 = Dense::new(config.h1, config.h2, false, rng);
         let fc3 = Dense::new(config.h2, ACTION_DIM, false, rng);
         Self::from_layers(config, fc1, fc2, fc3)
@@ -211,7 +227,7 @@ impl SpikingActor {
         );
         assert!(config.steps >= 1, "T must be at least 1");
         let shapes = [
-            (&fc1, [config.h1, config.encoding.input_dim()]),
+            (&fc1, [config.h1, config.input_dim()]),
             (&fc2, [config.h2, config.h1]),
             (&fc3, [ACTION_DIM, config.h2]),
         ];
@@ -281,6 +297,7 @@ impl SpikingActor {
             &cfg.input_scale,
             cfg.lidar_clip,
             cfg.encoding,
+            cfg.history,
             &mut c.x,
         );
         // Direct encoding: the input, and so fc1's current, is the same at every step.
@@ -389,13 +406,14 @@ impl SpikingActor {
     ) -> ActorTaps {
         let cfg = &self.config;
         let t = cfg.steps;
-        let mut x = vec![0.0; cfg.encoding.input_dim()];
+        let mut x = vec![0.0; cfg.input_dim()];
         encode(
             obs,
             1,
             &cfg.input_scale,
             cfg.lidar_clip,
             cfg.encoding,
+            cfg.history,
             &mut x,
         );
         let mut i1 = vec![0.0; cfg.h1];

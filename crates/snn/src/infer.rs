@@ -47,7 +47,7 @@ impl ActorInference {
             fc3: MatVec::new(&actor.fc3),
             lif1: actor.lif1,
             lif2: actor.lif2,
-            x: vec![0.0; cfg.encoding.input_dim()],
+            x: vec![0.0; cfg.input_dim()],
             i1: vec![0.0; cfg.h1],
             s1: vec![0.0; t * cfg.h1],
             u1: vec![0.0; t * cfg.h1],
@@ -72,6 +72,7 @@ impl ActorInference {
             &cfg.input_scale,
             cfg.lidar_clip,
             cfg.encoding,
+            cfg.history,
             &mut self.x,
         );
         self.fc1.apply(&self.x, &mut self.i1);

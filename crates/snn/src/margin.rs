@@ -186,13 +186,14 @@ pub fn layer1_spikes(
     if cfg.steps != 1 {
         return Err(MarginError::NotOneStep(cfg.steps));
     }
-    let mut x = vec![0.0; batch * cfg.encoding.input_dim()];
+    let mut x = vec![0.0; batch * cfg.input_dim()];
     crate::encoding::encode(
         obs,
         batch,
         &cfg.input_scale,
         cfg.lidar_clip,
         cfg.encoding,
+        cfg.history,
         &mut x,
     );
     let mut i1 = vec![0.0; batch * cfg.h1];

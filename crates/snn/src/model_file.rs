@@ -13,6 +13,7 @@
 //! | `input_encoding` | `direct` | `direct` (in = 24) or `split-signed` (in = 26) |
 //! | `input_scale` | `0.1,…,0.31830987,1,1` | 24 factors applied to the raw observation |
 //! | `lidar_clip` | `2` | optional: LiDAR sectors clamped to ≤ this many metres before scaling (absent: no clamp) |
+//! | `obs_history` | `1` | optional: earlier scans whose 20 sectors follow the 24 values (in = 24 + 20·k; absent: 0) |
 //! | `decode` | `tanh(mean_t(fc3(s2)))` | how the action is formed |
 //! | `surrogate` | `arctan` | training surrogate (`arctan` / `fast-sigmoid`) |
 //! | `surrogate_slope` | `2` | its slope α |
@@ -68,6 +69,8 @@ impl SpikingActor {
         ]
         .into_iter()
         .chain(c.lidar_clip.map(|m| ("lidar_clip", m.to_string())))
+        // Written only when used, so the paper's files keep their exact metadata.
+        .chain((c.history > 0).then(|| ("obs_history", c.history.to_string())))
         .map(|(k, v)| (k.to_string(), v))
         .collect()
     }
@@ -179,6 +182,17 @@ impl SpikingActor {
                 Some(m)
             }
         };
+        // Optional (0 for files from before it existed). Bounded: it sets fc1's width.
+        let history = match f.metadata.get("obs_history") {
+            None => 0,
+            Some(_) => {
+                let k: usize = f.meta_parse("obs_history")?;
+                limits::OBS_HISTORY
+                    .check(k as u64)
+                    .map_err(|e| f.bad_meta("obs_history", &e.to_string()))?;
+                k
+            }
+        };
         // Exactly the three weight tensors: anything else (a `fc1.bias` from a PyTorch model
         // with biases) would be ignored and the Actor would not compute what its author meant.
         if let Some(extra) = f.names().find(|n| !TENSORS.contains(n)) {
@@ -191,7 +205,7 @@ impl SpikingActor {
             });
         }
         // Layer widths come from fc1/fc2; every other shape is then checked against them.
-        let in_dim = encoding.input_dim();
+        let in_dim = crate::encoding::input_dim(encoding, history);
         let fc1_shape = f.shape("fc1.weight")?;
         let fc2_shape = f.shape("fc2.weight")?;
         let (h1, h2) = (
@@ -262,6 +276,7 @@ impl SpikingActor {
             encoding,
             input_scale,
             lidar_clip,
+            history,
         };
         let fc1 = Dense::from_weights(w1, h1, in_dim, None);
         let fc2 = Dense::from_weights(w2, h2, h1, None);

@@ -331,6 +331,42 @@ fn model_file_round_trips_with_metadata() {
     }
 }
 
+/// A model with an observation history keeps it through its file, reads 24 + 20·k values,
+/// and its layer 1 depends on the earlier scans; a file without the key reads 24.
+#[test]
+fn model_file_keeps_the_observation_history() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = ActorConfig {
+        history: 2,
+        constrained: false,
+        ..ActorConfig::default()
+    };
+    let mut actor = SpikingActor::with_seed(cfg.clone(), 9);
+    // PyTorch's initialisation barely fires on these inputs: strengthen layer 1.
+    actor.fc1.weight.value.iter_mut().for_each(|w| *w *= 20.0);
+    assert_eq!((cfg.obs_dim(), cfg.input_dim()), (64, 64));
+    assert_eq!(actor.fc1.weight.shape, vec![128, 64]);
+    let path = dir.path().join("h2.safetensors");
+    actor.save(&path).unwrap();
+    let f = nn::TensorFile::load(&path).unwrap();
+    assert_eq!(f.meta("obs_history").unwrap(), "2");
+    let mut back = SpikingActor::load(&path).unwrap();
+    assert_eq!(back.config, cfg);
+    let mut obs: Vec<f32> = (0..64).map(|i| 0.5 + 0.05 * i as f32).collect();
+    let taps = back.act_with_taps(&obs);
+    assert_eq!(taps.action, actor.act(&obs));
+    // Only the earlier scans change: the layer-2 currents move.
+    obs[30..40].fill(0.2);
+    assert_ne!(back.act_with_taps(&obs).layer2_current, taps.layer2_current);
+    // The paper's files carry no key and read 24 values.
+    let plain = SpikingActor::with_seed(ActorConfig::default(), 9);
+    let p = dir.path().join("h0.safetensors");
+    plain.save(&p).unwrap();
+    let meta = nn::TensorFile::load(&p).unwrap().metadata;
+    assert!(!meta.contains_key("obs_history"));
+    assert_eq!(SpikingActor::load(&p).unwrap().config.obs_dim(), 24);
+}
+
 #[test]
 fn bad_model_files_are_clear_errors() {
     let dir = tempfile::tempdir().unwrap();

@@ -130,3 +130,19 @@ fn a_file_past_the_size_limit_is_not_read_whole() {
         "{e}"
     );
 }
+
+#[test]
+fn obs_history_is_bounded_and_must_match_fc1() {
+    let f = Files::new();
+    for (v, want) in [
+        ("100000", "PHOTONAV_MAX_OBS_HISTORY"),
+        ("-1", "`obs_history`"),
+        ("two", "`obs_history`"),
+    ] {
+        let e = f.meta_err("obs_history", v);
+        assert!(e.contains("m.safetensors") && e.contains(want), "{v}: {e}");
+    }
+    // One earlier scan means fc1 reads 44 values; the default Actor's fc1 reads 24.
+    let e = f.meta_err("obs_history", "1");
+    assert!(e.contains("fc1.weight") && e.contains("44"), "{e}");
+}

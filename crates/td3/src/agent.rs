@@ -163,13 +163,16 @@ impl Td3 {
         cfg.validate()?;
         let actor = SpikingActor::new(cfg.actor_config()?, &mut component_rng(cfg.seed, "actor"));
         let mut critic_rng = component_rng(cfg.seed, "critic");
+        let obs_dim = snn::encoding::obs_dim(cfg.obs_history);
         let critic1 = Critic::new(
+            obs_dim,
             cfg.critic_hidden,
             cfg.resolved_input_scale(),
             cfg.resolved_lidar_clip(),
             &mut critic_rng,
         );
         let critic2 = Critic::new(
+            obs_dim,
             cfg.critic_hidden,
             cfg.resolved_input_scale(),
             cfg.resolved_lidar_clip(),

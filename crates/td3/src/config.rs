@@ -248,6 +248,10 @@ pub struct TrainConfig {
     /// scaling (Actor and Critics), and an empty `input_scale` divides them by it instead of
     /// 10 m, so they lie in (0, 1]; 0 = no clamp (the paper's input).
     pub lidar_clip: f32,
+    /// Earlier LiDAR scans whose 20 sectors follow each observation's 24 values (Actor and
+    /// Critics read 24 + 20·k values; 0 = the paper's observation). A reactive policy with
+    /// one earlier scan sees how the scene moved between control steps.
+    pub obs_history: usize,
     /// If > 0, the training loop calls `Td3::calibrate_actor_firing` on the warm-up
     /// (random-policy) observations before the first update, so each hidden layer starts
     /// firing at this rate; 0 keeps PyTorch's initialisation, which with W ≥ 0 and the default
@@ -335,6 +339,7 @@ impl Default for TrainConfig {
             input_encoding: EncodingName::Direct,
             input_scale: Vec::new(),
             lidar_clip: 0.0,
+            obs_history: 0,
             init_firing_rate: 0.3,
             critic_hidden: [800, 600],
             threads: 2,
@@ -362,9 +367,11 @@ fn exactly_two<'de, D: serde::Deserializer<'de>>(d: D) -> Result<[usize; 2], D::
     })
 }
 
-/// One transition in the replay buffer: obs and next_obs (24 f32 each), action (2), reward,
-/// terminal flag, horizon (4 bytes each).
-const TRANSITION_BYTES: u128 = 4 * (2 * snn::OBS_DIM as u128 + snn::ACTION_DIM as u128 + 3);
+/// One transition in the replay buffer: obs and next_obs (`obs_dim` f32 each), action (2),
+/// reward, terminal flag, horizon (4 bytes each).
+fn transition_bytes(obs_dim: usize) -> u128 {
+    4 * (2 * obs_dim as u128 + snn::ACTION_DIM as u128 + 3)
+}
 
 fn range(field: &'static str, value: impl ToString, allowed: &'static str) -> ConfigError {
     ConfigError::Range {
@@ -614,6 +621,7 @@ impl TrainConfig {
         )?;
         lim("buffer_size", limits::BUFFER_SIZE, self.buffer_size as u64)?;
         lim("snn_steps", limits::SNN_STEPS, self.snn_steps as u64)?;
+        lim("obs_history", limits::OBS_HISTORY, self.obs_history as u64)?;
         lim("actor_h1", limits::HIDDEN, self.actor_h1 as u64)?;
         lim("actor_h2", limits::HIDDEN, self.actor_h2 as u64)?;
         lim(
@@ -630,7 +638,7 @@ impl TrainConfig {
         limits::memory(
             "the replay buffer",
             self.buffer_size as u128,
-            TRANSITION_BYTES,
+            transition_bytes(snn::encoding::obs_dim(self.obs_history)),
         )
         .map_err(|e| ConfigError::Limit {
             field: "buffer_size",
@@ -692,6 +700,7 @@ impl TrainConfig {
             encoding,
             input_scale: self.resolved_input_scale(),
             lidar_clip: self.resolved_lidar_clip(),
+            history: self.obs_history,
         })
     }
 }

@@ -9,6 +9,8 @@ use snn::{ACTION_DIM, OBS_DIM};
 #[derive(Clone, Debug, Default)]
 struct Cache {
     batch: usize,
+    /// One scaled observation row, before it is scattered feature-major into `x`.
+    row: Vec<f32>,
     x: Vec<f32>,
     z1: Vec<f32>,
     x2: Vec<f32>,
@@ -24,7 +26,8 @@ struct Cache {
 /// One Critic network.
 #[derive(Clone, Debug)]
 pub struct Critic {
-    /// `Linear(24 → hidden1)` on the scaled observation.
+    /// `Linear(obs_dim → hidden1)` on the scaled observation (24 values, more with an
+    /// observation history).
     pub l1: Dense,
     /// `Linear(hidden1 + 2 → hidden2)` on `[h, a]`.
     pub l2: Dense,
@@ -38,10 +41,12 @@ pub struct Critic {
 }
 
 impl Critic {
-    /// A Critic with hidden widths `[hidden1, hidden2]` (800, 600 in the paper), the
-    /// Actor's fixed input stage (`input_scale`, `lidar_clip`) and PyTorch's default
-    /// initialisation.
+    /// A Critic of observations of `obs_dim` values (24, the paper's; see
+    /// [`snn::encoding::obs_dim`]) with hidden widths `[hidden1, hidden2]` (800, 600 in the
+    /// paper), the Actor's fixed input stage (`input_scale`, `lidar_clip`) and PyTorch's
+    /// default initialisation.
     pub fn new(
+        obs_dim: usize,
         hidden: [usize; 2],
         input_scale: Vec<f32>,
         lidar_clip: Option<f32>,
@@ -53,7 +58,7 @@ impl Critic {
             "input_scale must have 24 values"
         );
         Critic {
-            l1: Dense::new(OBS_DIM, hidden[0], true, rng),
+            l1: Dense::new(obs_dim, hidden[0], true, rng),
             l2: Dense::new(hidden[0] + ACTION_DIM, hidden[1], true, rng),
             l3: Dense::new(hidden[1], 1, true, rng),
             input_scale,
@@ -69,7 +74,8 @@ impl Critic {
         }
         let (h1, h2) = (self.l1.out_dim(), self.l2.out_dim());
         c.batch = batch;
-        c.x.resize(batch * OBS_DIM, 0.0);
+        c.row.resize(self.l1.in_dim(), 0.0);
+        c.x.resize(batch * self.l1.in_dim(), 0.0);
         c.z1.resize(batch * h1, 0.0);
         c.d_z1.resize(batch * h1, 0.0);
         c.x2.resize(batch * (h1 + ACTION_DIM), 0.0);
@@ -90,10 +96,10 @@ impl Critic {
         self.resize(batch);
         let h1 = self.l1.out_dim();
         let c = &mut self.cache;
-        let mut row = [0.0f32; OBS_DIM];
-        for (b, o) in obs.chunks_exact(OBS_DIM).take(batch).enumerate() {
-            snn::encoding::scale_row(o, &self.input_scale, self.lidar_clip, &mut row);
-            for (f, &v) in row.iter().enumerate() {
+        let d = self.l1.in_dim();
+        for (b, o) in obs.chunks_exact(d).take(batch).enumerate() {
+            snn::encoding::scale_row(o, &self.input_scale, self.lidar_clip, &mut c.row);
+            for (f, &v) in c.row.iter().enumerate() {
                 c.x[f * batch + b] = v;
             }
         }

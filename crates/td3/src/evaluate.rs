@@ -21,7 +21,8 @@ fn actor_policy(actor: &SpikingActor) -> impl FnMut(&[f64]) -> Result<[f64; 2], 
 }
 
 /// Runs one episode from the environment's current state with the Actor's deterministic
-/// action, calling `on_step` after every step.
+/// action, calling `on_step` after every step. The environment must already observe what
+/// the Actor reads (`env.set_history(actor.config.history)` before its reset).
 pub fn run_episode(
     actor: &mut SpikingActor,
     env: &mut Env,
@@ -32,12 +33,14 @@ pub fn run_episode(
 }
 
 /// Runs `episodes` episodes, each from a fresh random reset of `env` (whose seed fixes
-/// them), and summarises them. The scenario's observation width must be the Actor's.
+/// them), and summarises them. The environment is set to the Actor's observation history;
+/// the scenario's sectors must then give the Actor's observation width.
 pub fn evaluate(
     actor: &mut SpikingActor,
     env: &mut Env,
     episodes: usize,
 ) -> Result<EvalSummary, NavError> {
-    navsim::episode::check_obs_width(env, snn::OBS_DIM)?;
+    let c = &actor.config;
+    navsim::episode::fit_observation(env, c.history, c.obs_dim())?;
     navsim::episode::evaluate(env, episodes, actor_policy(actor))
 }

@@ -9,7 +9,7 @@
 
 use std::collections::VecDeque;
 
-use snn::{ACTION_DIM, OBS_DIM};
+use snn::ACTION_DIM;
 
 use crate::ReplayBuffer;
 
@@ -18,7 +18,7 @@ pub const MAX_N_STEP: usize = 32;
 
 #[derive(Clone, Debug)]
 struct Pending {
-    obs: [f32; OBS_DIM],
+    obs: Vec<f32>,
     action: [f32; ACTION_DIM],
     reward: f32,
 }
@@ -29,6 +29,8 @@ pub struct NStep {
     n: usize,
     gamma: f32,
     pending: VecDeque<Pending>,
+    /// Observation buffers of stored steps, reused so that a step allocates nothing.
+    spare: Vec<Vec<f32>>,
 }
 
 impl NStep {
@@ -42,6 +44,7 @@ impl NStep {
             n,
             gamma,
             pending: VecDeque::with_capacity(n),
+            spare: Vec::with_capacity(n),
         }
     }
 
@@ -61,11 +64,12 @@ impl NStep {
         done: bool,
     ) {
         let mut p = Pending {
-            obs: [0.0; OBS_DIM],
+            obs: self.spare.pop().unwrap_or_default(),
             action: [0.0; ACTION_DIM],
             reward,
         };
-        p.obs.copy_from_slice(obs);
+        p.obs.clear();
+        p.obs.extend_from_slice(obs);
         p.action.copy_from_slice(action);
         self.pending.push_back(p);
         if done {
@@ -93,6 +97,7 @@ impl NStep {
             terminated,
             horizon,
         );
+        self.spare.push(first.obs);
     }
 }
 
@@ -101,6 +106,7 @@ mod tests {
     use super::*;
     use crate::Batch;
     use rand::SeedableRng;
+    use snn::OBS_DIM;
 
     fn obs(v: f32) -> [f32; OBS_DIM] {
         [v; OBS_DIM]

@@ -8,13 +8,13 @@ use snn::{ACTION_DIM, OBS_DIM};
 pub struct Batch {
     /// Rows in the batch.
     pub size: usize,
-    /// `[size, 24]` observations.
+    /// `[size, obs_dim]` observations.
     pub obs: Vec<f32>,
     /// `[size, 2]` actions taken.
     pub action: Vec<f32>,
     /// `[size]` rewards.
     pub reward: Vec<f32>,
-    /// `[size, 24]` next observations.
+    /// `[size, obs_dim]` next observations.
     pub next_obs: Vec<f32>,
     /// `[size]` 1.0 where the episode *terminated* (goal, collision), else 0.0. A time-limit
     /// truncation is stored as 0.0 so the target still bootstraps from `next_obs`.
@@ -28,6 +28,8 @@ pub struct Batch {
 #[derive(Clone, Debug)]
 pub struct ReplayBuffer {
     capacity: usize,
+    /// Values per observation (24, more with an observation history).
+    obs_dim: usize,
     len: usize,
     next: usize,
     obs: Vec<f32>,
@@ -39,18 +41,25 @@ pub struct ReplayBuffer {
 }
 
 impl ReplayBuffer {
-    /// An empty buffer holding at most `capacity` transitions (memory allocated up front;
-    /// the OS maps the pages as they are first written).
+    /// An empty buffer holding at most `capacity` transitions of the paper's 24-value
+    /// observations (memory allocated up front; the OS maps the pages as they are first
+    /// written).
     pub fn new(capacity: usize) -> Self {
+        Self::with_obs_dim(capacity, OBS_DIM)
+    }
+
+    /// [`ReplayBuffer::new`] for observations of `obs_dim` values.
+    pub fn with_obs_dim(capacity: usize, obs_dim: usize) -> Self {
         assert!(capacity > 0, "replay capacity must be positive");
         ReplayBuffer {
             capacity,
+            obs_dim,
             len: 0,
             next: 0,
-            obs: vec![0.0; capacity * OBS_DIM],
+            obs: vec![0.0; capacity * obs_dim],
             action: vec![0.0; capacity * ACTION_DIM],
             reward: vec![0.0; capacity],
-            next_obs: vec![0.0; capacity * OBS_DIM],
+            next_obs: vec![0.0; capacity * obs_dim],
             terminated: vec![0.0; capacity],
             horizon: vec![1; capacity],
         }
@@ -80,16 +89,13 @@ impl ReplayBuffer {
         terminated: bool,
         horizon: u32,
     ) {
-        assert_eq!(obs.len(), OBS_DIM, "push: obs must have 24 values");
-        assert_eq!(
-            next_obs.len(),
-            OBS_DIM,
-            "push: next_obs must have 24 values"
-        );
+        let d = self.obs_dim;
+        assert_eq!(obs.len(), d, "push: obs must have obs_dim values");
+        assert_eq!(next_obs.len(), d, "push: next_obs must have obs_dim values");
         assert_eq!(action.len(), ACTION_DIM, "push: action must have 2 values");
         let i = self.next;
-        self.obs[i * OBS_DIM..(i + 1) * OBS_DIM].copy_from_slice(obs);
-        self.next_obs[i * OBS_DIM..(i + 1) * OBS_DIM].copy_from_slice(next_obs);
+        self.obs[i * d..(i + 1) * d].copy_from_slice(obs);
+        self.next_obs[i * d..(i + 1) * d].copy_from_slice(next_obs);
         self.action[i * ACTION_DIM..(i + 1) * ACTION_DIM].copy_from_slice(action);
         self.reward[i] = reward;
         self.terminated[i] = if terminated { 1.0 } else { 0.0 };
@@ -108,6 +114,11 @@ impl ReplayBuffer {
         self.len == 0
     }
 
+    /// Values per observation.
+    pub fn obs_dim(&self) -> usize {
+        self.obs_dim
+    }
+
     /// Maximum transitions held.
     pub fn capacity(&self) -> usize {
         self.capacity
@@ -119,19 +130,18 @@ impl ReplayBuffer {
     /// If the buffer is empty.
     pub fn sample_into(&self, size: usize, rng: &mut impl Rng, batch: &mut Batch) {
         assert!(self.len > 0, "sample from an empty replay buffer");
+        let d = self.obs_dim;
         batch.size = size;
-        batch.obs.resize(size * OBS_DIM, 0.0);
-        batch.next_obs.resize(size * OBS_DIM, 0.0);
+        batch.obs.resize(size * d, 0.0);
+        batch.next_obs.resize(size * d, 0.0);
         batch.action.resize(size * ACTION_DIM, 0.0);
         batch.reward.resize(size, 0.0);
         batch.terminated.resize(size, 0.0);
         batch.horizon.resize(size, 1);
         for r in 0..size {
             let i = rng.random_range(0..self.len);
-            batch.obs[r * OBS_DIM..(r + 1) * OBS_DIM]
-                .copy_from_slice(&self.obs[i * OBS_DIM..(i + 1) * OBS_DIM]);
-            batch.next_obs[r * OBS_DIM..(r + 1) * OBS_DIM]
-                .copy_from_slice(&self.next_obs[i * OBS_DIM..(i + 1) * OBS_DIM]);
+            batch.obs[r * d..(r + 1) * d].copy_from_slice(&self.obs[i * d..(i + 1) * d]);
+            batch.next_obs[r * d..(r + 1) * d].copy_from_slice(&self.next_obs[i * d..(i + 1) * d]);
             batch.action[r * ACTION_DIM..(r + 1) * ACTION_DIM]
                 .copy_from_slice(&self.action[i * ACTION_DIM..(i + 1) * ACTION_DIM]);
             batch.reward[r] = self.reward[i];

@@ -268,8 +268,12 @@ impl Trainer {
         }
         let agent = Td3::new(&cfg)?;
         let explorer = Explorer::new(&cfg);
-        let replay = ReplayBuffer::new(cfg.buffer_size);
+        let replay =
+            ReplayBuffer::with_obs_dim(cfg.buffer_size, snn::encoding::obs_dim(cfg.obs_history));
         let mut mix = load_mix(&cfg)?;
+        if let Some(m) = &mut mix {
+            m.set_history(cfg.obs_history);
+        }
         let curriculum = Curriculum::new(
             cfg.curriculum_start,
             cfg.curriculum_step,
@@ -289,6 +293,7 @@ impl Trainer {
                     train_scenario.spec.lidar.noise_std = n;
                 }
                 let mut env = Env::new(train_scenario, cfg.seed ^ ENV_SEED);
+                env.set_history(cfg.obs_history)?;
                 env.set_goal_radius(curriculum.radius());
                 env.reset()?;
                 env
@@ -415,12 +420,13 @@ impl Trainer {
         };
 
         // 2. Step the environment.
-        let goal_before = navsim::episode::goal_distance(&self.obs);
+        let sectors = self.env.lidar().sectors;
+        let goal_before = navsim::episode::goal_distance(&self.obs, sectors);
         let out = self.env.step([f64::from(action[0]), f64::from(action[1])]);
         for (o, v) in self.next_obs.iter_mut().zip(self.env.obs()) {
             *o = *v as f32;
         }
-        let goal_after = navsim::episode::goal_distance(&self.next_obs);
+        let goal_after = navsim::episode::goal_distance(&self.next_obs, sectors);
         let reward = out.reward as f32
             + navsim::episode::progress_bonus(cfg.progress_reward, goal_before, goal_after);
 

@@ -112,3 +112,30 @@ fn a_missing_mix_file_is_named() {
         "{e}"
     );
 }
+
+/// `obs_history = 1`: every world of the mix, the updates and the epoch evaluation see
+/// 44-value observations (24 + the scan before), and the Actor's fc1 reads all of them.
+#[test]
+fn obs_history_reaches_every_world_and_the_networks() {
+    let mix = vec![entry(MixKind::Clutter, 1.0), entry(MixKind::Rooms, 1.0)];
+    let cfg = TrainConfig {
+        learning_starts: 64,
+        total_steps: 400,
+        eval_every: 200,
+        eval_episodes: 2,
+        obs_history: 1,
+        ..small(mix, 4)
+    };
+    let mut t = Trainer::new(cfg, arena()).unwrap();
+    assert_eq!(t.agent.actor.fc1.weight.shape, vec![8, 44]);
+    assert_eq!(t.agent.critic1.l1.weight.shape, vec![8, 44]);
+    let mut epochs = 0;
+    while t.env_steps() < 400 {
+        assert_eq!(t.env().obs_dim(), 44, "step {}", t.env_steps());
+        if let Some(m) = t.step().unwrap() {
+            assert!(m.critic_loss.is_finite());
+            epochs += 1;
+        }
+    }
+    assert_eq!(epochs, 2);
+}

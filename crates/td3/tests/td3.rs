@@ -120,7 +120,13 @@ fn smoothing_noise_is_clipped_then_the_action_is_clipped() {
 #[test]
 fn critic_gradients_match_finite_differences() {
     let mut rng = ChaCha8Rng::seed_from_u64(2);
-    let mut critic = Critic::new([7, 5], snn::encoding::default_input_scale(), None, &mut rng);
+    let mut critic = Critic::new(
+        snn::OBS_DIM,
+        [7, 5],
+        snn::encoding::default_input_scale(),
+        None,
+        &mut rng,
+    );
     let batch = 3;
     let obs: Vec<f32> = (0..batch * 24)
         .map(|_| rng.random_range(0.1..10.0))

@@ -18,7 +18,8 @@ pub struct ActArgs {
     #[arg(long)]
     pub model: PathBuf,
     /// Observations: CSV with 24 raw values per row (LiDAR ×20 m, goal distance m, heading
-    /// rad, v, ω), header line optional.
+    /// rad, v, ω; then 20 sectors per earlier scan for a model trained with
+    /// `obs_history`), header line optional.
     #[arg(long)]
     pub obs: PathBuf,
     /// Print JSON only: one object per observation row.
@@ -29,10 +30,12 @@ pub struct ActArgs {
 /// Runs `photonav act`.
 pub fn run(args: &ActArgs) -> Result<()> {
     // The batch-1 path (same numbers as `SpikingActor::act_with_taps`).
-    let mut actor = SpikingActor::load(&args.model)?.inference();
+    let actor = SpikingActor::load(&args.model)?;
+    let width = actor.config.obs_dim();
+    let mut actor = actor.inference();
     let text = limits::read_to_string(&args.obs)
         .with_context(|| format!("cannot read {}", args.obs.display()))?;
-    let rows = lab::input_csv::parse_obs_csv(&text, &args.obs)?;
+    let rows = lab::input_csv::parse_obs_csv(&text, &args.obs, width)?;
     let mut out = std::io::BufWriter::new(std::io::stdout().lock());
     if !args.json {
         writeln!(
