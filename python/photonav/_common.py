@@ -35,6 +35,13 @@ def action_space():
     return spaces.Box(low=-1.0, high=1.0, shape=(2,), dtype=np.float64)
 
 
+def history(k):
+    """``obs_history``: earlier scans per observation, an integer ≥ 0."""
+    if isinstance(k, (bool, np.bool_)) or not isinstance(k, (int, np.integer)) or k < 0:
+        raise ValueError(f"obs_history = {k!r}: must be an integer ≥ 0")
+    return int(k)
+
+
 def check_seed(seed, what="seed"):
     if seed is None:
         return None

@@ -4,13 +4,20 @@ import numpy as np
 import gymnasium as gym
 
 from . import _photonav
-from ._common import RESET_OPTIONS, action_space, check_seed, observation_space, overrides_json
+from ._common import (
+    RESET_OPTIONS,
+    action_space,
+    check_seed,
+    history as _history,
+    observation_space,
+    overrides_json,
+)
 
 
 class NavEnv(gym.Env):
     """The photonav navigation task: reach the goal among obstacles with a 180° LiDAR.
 
-    ``NavEnv(scenario="arena", render_mode=None, render_size=400, **overrides)``
+    ``NavEnv(scenario="arena", render_mode=None, render_size=400, obs_history=0, **overrides)``
 
     - ``scenario``: a scenario TOML path (``"scenarios/office.toml"``) or a bundled name
       (``photonav.BUNDLED_SCENARIOS``; ``"arena"`` is ``scenarios/arena.toml``).
@@ -20,7 +27,10 @@ class NavEnv(gym.Env):
       ``ValueError`` with navsim's message naming the key.
 
     Observation (float64, 24 values with the default LiDAR): 20 sector minima (m), goal
-    distance (m), heading error to the goal (rad), previous v (m/s) and ω (rad/s).
+    distance (m), heading error to the goal (rad), previous v (m/s) and ω (rad/s); with
+    ``obs_history=k`` the 20 sector minima of each of the ``k`` steps before follow, the
+    latest first (at a reset every slot holds the first scan), as ``photonav train`` with
+    ``obs_history = k`` sees them.
     Action (float64): ``[a0, a1]`` in [-1, 1]², ``v = (a0 + 1)/2``, ``ω = a1``; values
     outside are clipped by navsim, NaN raises. Reward, ``terminated`` (goal or collision)
     and ``truncated`` (``episode.max_steps``) are exactly those of ``photonav sim``.
@@ -34,10 +44,10 @@ class NavEnv(gym.Env):
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
 
-    def __init__(self, scenario="arena", render_mode=None, render_size=400, **overrides):
+    def __init__(self, scenario="arena", render_mode=None, render_size=400, obs_history=0, **overrides):
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode = {render_mode!r}: must be None or 'rgb_array'")
-        self._core = _photonav.Env(str(scenario), overrides_json(overrides))
+        self._core = _photonav.Env(str(scenario), overrides_json(overrides), _history(obs_history))
         self.scenario = str(scenario)
         self.observation_space = observation_space(self._core)
         self.action_space = action_space()

@@ -6,7 +6,14 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from . import _photonav
-from ._common import RESET_OPTIONS, action_space, check_seed, observation_space, overrides_json
+from ._common import (
+    RESET_OPTIONS,
+    action_space,
+    check_seed,
+    history as _history,
+    observation_space,
+    overrides_json,
+)
 
 _INFO_KEYS = ("pose", "goal", "min_reading", "reached", "collided", "steps")
 
@@ -15,7 +22,7 @@ class VectorNavEnv(VectorEnv):
     """``num_envs`` worlds of one scenario, stepped across threads in one Rust call.
 
     ``VectorNavEnv(num_envs, scenario="arena", autoreset_mode=AutoresetMode.NEXT_STEP,
-    render_mode=None, render_size=400, **overrides)``
+    render_mode=None, render_size=400, obs_history=0, **overrides)``
 
     Everything per world is :class:`photonav.NavEnv`'s (spaces, reward, flags, info keys,
     scenario overrides); world i is exactly a ``NavEnv`` reset with seed ``seed + i``.
@@ -37,6 +44,7 @@ class VectorNavEnv(VectorEnv):
         autoreset_mode=AutoresetMode.NEXT_STEP,
         render_mode=None,
         render_size=400,
+        obs_history=0,
         **overrides,
     ):
         if render_mode not in (None, "rgb_array"):
@@ -44,7 +52,9 @@ class VectorNavEnv(VectorEnv):
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
             raise ValueError(f"num_envs = {num_envs!r}: must be an integer ≥ 1")
         mode = autoreset_mode if isinstance(autoreset_mode, AutoresetMode) else AutoresetMode(autoreset_mode)
-        self._core = _photonav.VecEnv(int(num_envs), str(scenario), overrides_json(overrides), mode.value)
+        self._core = _photonav.VecEnv(
+            int(num_envs), str(scenario), overrides_json(overrides), mode.value, _history(obs_history)
+        )
         self.num_envs = int(num_envs)
         self.autoreset_mode = mode
         self.scenario = str(scenario)

@@ -51,7 +51,7 @@ fn load(scenario: &str, overrides_json: &str) -> Result<Scenario, Error> {
 /// distance in `[0, arena diagonal + max_steps·dt·1 m/s]` (start and goal lie in the arena
 /// and the robot moves at most 1 m/s), heading error in `[-π, π]`, v in `[0, 1]`,
 /// ω in `[-1, 1]`.
-fn obs_bounds(sc: &Scenario) -> (Vec<f64>, Vec<f64>) {
+fn obs_bounds(sc: &Scenario, history: usize) -> (Vec<f64>, Vec<f64>) {
     let l = &sc.spec.lidar;
     let (lo, hi) = sc.bounds;
     let reach = (hi - lo).norm() + sc.spec.episode.max_steps as f64 * sc.spec.robot.dt;
@@ -60,6 +60,9 @@ fn obs_bounds(sc: &Scenario) -> (Vec<f64>, Vec<f64>) {
     let mut high = vec![l.range_max; l.sectors];
     low.extend([0.0, -pi, 0.0, -1.0]);
     high.extend([reach, pi, 1.0, 1.0]);
+    // Each earlier scan's sectors have the present ones' bounds.
+    low.extend(std::iter::repeat_n(l.range_min, history * l.sectors));
+    high.extend(std::iter::repeat_n(l.range_max, history * l.sectors));
     (low, high)
 }
 
@@ -161,12 +164,19 @@ pub struct PyEnv {
 
 #[pymethods]
 impl PyEnv {
-    /// A world of `scenario` (path or bundled name) with `overrides_json` merged in.
+    /// A world of `scenario` (path or bundled name) with `overrides_json` merged in, whose
+    /// observations carry `obs_history` earlier scans.
     #[new]
-    #[pyo3(signature = (scenario, overrides_json = "{}"))]
-    fn new(py: Python<'_>, scenario: &str, overrides_json: &str) -> PyResult<Self> {
+    #[pyo3(signature = (scenario, overrides_json = "{}", obs_history = 0))]
+    fn new(
+        py: Python<'_>,
+        scenario: &str,
+        overrides_json: &str,
+        obs_history: usize,
+    ) -> PyResult<Self> {
         let scenario = py.detach(|| load(scenario, overrides_json))?;
-        let env = Env::new(scenario.clone(), 0);
+        let mut env = Env::new(scenario.clone(), 0);
+        env.set_history(obs_history).map_err(Error::from)?;
         Ok(PyEnv {
             scenario,
             env,
@@ -185,7 +195,7 @@ impl PyEnv {
         &self,
         py: Python<'py>,
     ) -> (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>) {
-        let (lo, hi) = obs_bounds(&self.scenario);
+        let (lo, hi) = obs_bounds(&self.scenario, self.env.history());
         (PyArray1::from_vec(py, lo), PyArray1::from_vec(py, hi))
     }
 
@@ -288,24 +298,26 @@ pub struct PyVecEnv {
 
 #[pymethods]
 impl PyVecEnv {
-    /// `n` worlds of `scenario`; `autoreset_mode` is `NextStep`, `SameStep` or `Disabled`.
+    /// `n` worlds of `scenario`; `autoreset_mode` is `NextStep`, `SameStep` or `Disabled`;
+    /// observations carry `obs_history` earlier scans.
     #[new]
-    #[pyo3(signature = (n, scenario, overrides_json = "{}", autoreset_mode = "NextStep"))]
+    #[pyo3(signature = (n, scenario, overrides_json = "{}", autoreset_mode = "NextStep", obs_history = 0))]
     fn new(
         py: Python<'_>,
         n: usize,
         scenario: &str,
         overrides_json: &str,
         autoreset_mode: &str,
+        obs_history: usize,
     ) -> PyResult<Self> {
         if !(1..=MAX_ENVS).contains(&n) {
             return Err(invalid(format!("num_envs = {n}: must be 1 to {MAX_ENVS}")).into());
         }
         let mode = Autoreset::from_name(autoreset_mode)?;
         let scenario = py.detach(|| load(scenario, overrides_json))?;
-        Ok(PyVecEnv {
-            inner: VecEnv::new(scenario, n, mode),
-        })
+        let mut inner = VecEnv::new(scenario, n, mode);
+        inner.set_history(obs_history)?;
+        Ok(PyVecEnv { inner })
     }
 
     /// Number of worlds.
@@ -325,7 +337,7 @@ impl PyVecEnv {
         &self,
         py: Python<'py>,
     ) -> (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>) {
-        let (lo, hi) = obs_bounds(self.inner.scenario());
+        let (lo, hi) = obs_bounds(self.inner.scenario(), self.inner.history());
         (PyArray1::from_vec(py, lo), PyArray1::from_vec(py, hi))
     }
 

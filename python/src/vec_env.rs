@@ -93,7 +93,9 @@ pub struct ResetSpec {
 /// `photonav sim --seed` does (`Env::new(scenario, seed)`), so equal seeds give equal runs.
 pub fn reset_env(env: &mut Env, scenario: &Scenario, spec: &ResetSpec) -> Result<(), Error> {
     if let Some(seed) = spec.seed {
+        let history = env.history();
         *env = Env::new(scenario.clone(), seed);
+        env.set_history(history)?;
     }
     match spec.start_goal {
         Some((start, goal)) => env.reset_to(start, goal, spec.random_boxes)?,
@@ -193,6 +195,19 @@ impl VecEnv {
     /// Length of one observation.
     pub fn obs_dim(&self) -> usize {
         self.envs.first().map_or(0, Env::obs_dim)
+    }
+
+    /// Every world's observations carry `scans` earlier scans ([`Env::set_history`]).
+    pub fn set_history(&mut self, scans: usize) -> Result<(), Error> {
+        for e in &mut self.envs {
+            e.set_history(scans)?;
+        }
+        Ok(())
+    }
+
+    /// Earlier scans in each observation.
+    pub fn history(&self) -> usize {
+        self.envs.first().map_or(0, Env::history)
     }
 
     /// The worlds.

@@ -34,6 +34,24 @@ def test_spaces_have_the_real_bounds():
     assert a.shape == (2,) and np.all(a.low == -1) and np.all(a.high == 1)
 
 
+def test_obs_history_carries_the_scan_before():
+    env = NavEnv(obs_history=1)
+    o = env.observation_space
+    assert o.shape == (44,)
+    assert np.all(o.low[24:] == 0.1) and np.all(o.high[24:] == 10.0)
+    obs, _ = env.reset(seed=3)
+    np.testing.assert_array_equal(obs[24:], obs[:20])  # at a reset: the first scan
+    for _ in range(5):
+        before = obs[:20].copy()
+        obs, *_ = env.step([0.2, 0.7])
+        np.testing.assert_array_equal(obs[24:], before)
+    # A seeded reset re-creates the world and keeps the history.
+    obs, _ = env.reset(seed=4)
+    assert obs.shape == (44,)
+    with pytest.raises(ValueError, match="obs_history"):
+        NavEnv(obs_history=-1)
+
+
 def _write_actions(path, actions):
     path.write_text("a0,a1\n" + "".join(f"{a0!r},{a1!r}\n" for a0, a1 in actions))
 

@@ -112,3 +112,16 @@ def test_vector_counterpart_of_check_env():
         assert rew.shape == term.shape == trunc.shape == (4,)
         assert not np.shares_memory(obs, previous)
         previous = obs
+
+
+def test_obs_history_matches_navenv():
+    v = VectorNavEnv(2, obs_history=2)
+    assert v.single_observation_space.shape == (64,)
+    obs, _ = v.reset(seed=11)
+    single = NavEnv(obs_history=2)
+    o1, _ = single.reset(seed=12)
+    np.testing.assert_array_equal(obs[1], o1)
+    for _ in range(4):
+        obs, *_ = v.step(np.array([[0.5, 0.3], [0.5, 0.3]]))
+        o1, *_ = single.step([0.5, 0.3])
+        np.testing.assert_array_equal(obs[1], o1)
