@@ -30,6 +30,8 @@ fn main() -> Result<()> {
         let scenario = Scenario::from_file(Path::new(file))?;
         let sectors = scenario.spec.lidar.sectors;
         let mut env = Env::new(scenario, 0);
+        let c = &actor.config;
+        navsim::episode::fit_observation(&mut env, c.history, c.obs_dim())?;
         env.reset_task()?;
         // Passable for a robot that keeps the wider clearance?
         let wide = shortest_path_length(
