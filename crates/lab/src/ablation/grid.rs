@@ -436,6 +436,7 @@ mod tests {
             "ablation-pilot.toml",
             "table2-200k.toml",
             "table2-200k-clamp.toml",
+            "history-200k.toml",
         ];
         let loaded: Vec<Grid> = grids
             .iter()
@@ -477,6 +478,23 @@ mod tests {
                 a.setting
             );
             assert_eq!((a.config.lidar_clip, b.config.lidar_clip), (0.0, 2.0));
+        }
+        // The history screen's default row is the clamp grid's constrained row, seed for
+        // seed, so its runs count for both; its history row differs in that key alone.
+        let history = loaded[5].expand(Path::new("/out"));
+        let clamp_runs = clamp.expand(Path::new("/out"));
+        for seed in 0..5 {
+            let pick = |runs: &[Run], name: &str| {
+                let r = runs.iter().find(|r| r.setting == name && r.seed == seed);
+                r.unwrap().config.clone()
+            };
+            let default = pick(&history, "default-200k");
+            let constrained = pick(&clamp_runs, "128x128-T1-constrained-clamp");
+            assert_eq!(default.to_toml_string(), constrained.to_toml_string());
+            let mut with_history = pick(&history, "history1-200k");
+            assert_eq!(with_history.obs_history, 1);
+            with_history.obs_history = 0;
+            assert_eq!(with_history.to_toml_string(), default.to_toml_string());
         }
     }
 }
