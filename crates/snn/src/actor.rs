@@ -251,7 +251,8 @@ impl SpikingActor {
         actor
     }
 
-    /// Runs `batch` raw observations (`[batch, 24]`) and returns the actions `[batch, 2]`.
+    /// Runs `batch` raw observations (`[batch, obs_dim]`, see [`ActorConfig::obs_dim`]) and
+    /// returns the actions `[batch, 2]`.
     /// Keeps the activations for [`SpikingActor::backward`].
     pub fn forward(&mut self, obs: &[f32], batch: usize) -> &[f32] {
         let mut cache = std::mem::take(&mut self.cache);
@@ -460,8 +461,8 @@ impl SpikingActor {
     }
 
     /// Rescales `fc1`, then `fc2`, by one positive factor each so that on these observations
-    /// (`[batch, 24]`) each layer fires at about `target` (e.g. 0.3). Scaling keeps the signs, so
-    /// the constraint still holds. Returns the firing rates reached.
+    /// (`[batch, obs_dim]`) each layer fires at about `target` (e.g. 0.3). Scaling keeps the
+    /// signs, so the constraint still holds. Returns the firing rates reached.
     pub fn calibrate_firing(&mut self, obs: &[f32], batch: usize, target: f32) -> (f32, f32) {
         for layer in 0..2 {
             let original = self.layer(layer).weight.value.clone();

@@ -91,10 +91,11 @@ impl ActorInference {
         o3.map(|o| ((0.0 + o) / 1.0).tanh())
     }
 
-    /// The action for one raw observation (24 values), as [`SpikingActor::act`].
+    /// The action for one raw observation ([`crate::ActorConfig::obs_dim`] values: 24
+    /// without history), as [`SpikingActor::act`].
     ///
     /// # Panics
-    /// If `obs` does not hold 24 values.
+    /// If `obs` does not hold that many values.
     pub fn act(&mut self, obs: &[f32]) -> [f32; ACTION_DIM] {
         if self.actor.config.steps == 1 {
             self.forward_t1(obs)

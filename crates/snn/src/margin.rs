@@ -172,7 +172,7 @@ pub struct FitReport {
     pub loss: Vec<(usize, f32)>,
 }
 
-/// Layer-1 spikes `[batch, h1]` of `batch` raw observations (`[batch, 24]`), as the Actor's
+/// Layer-1 spikes `[batch, h1]` of `batch` raw observations (`[batch, obs_dim]`), as the Actor's
 /// forward computes them.
 ///
 /// # Errors

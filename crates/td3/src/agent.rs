@@ -266,7 +266,7 @@ impl Td3 {
     }
 
     /// Rescales the Actor's hidden layers so each fires at about `rate` on these raw
-    /// observations (`[batch, 24]`, e.g. the warm-up's), and makes the target Actor a copy
+    /// observations (`[batch, obs_dim]`, e.g. the warm-up's), and makes the target Actor a copy
     /// again. Call before the first update. Returns the firing rates reached.
     pub fn calibrate_actor_firing(&mut self, obs: &[f32], batch: usize, rate: f32) -> (f32, f32) {
         let rates = self.actor.calibrate_firing(obs, batch, rate);
