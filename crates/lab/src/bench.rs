@@ -150,7 +150,7 @@ pub fn measure(seconds: f64) -> Result<Measured> {
     push(
         "laser_channel_samples_per_s",
         crate::laser::laser_channel_samples_per_s()?,
-        "128 lasers x 100 samples of 5 ns, 100 ps pulses, noiseless, all cores",
+        "128 lasers x 100 samples of 5 ns, 100 ps pulses, noiseless, all cores, median of 9 runs",
     );
     Ok(Measured { machine, figures })
 }

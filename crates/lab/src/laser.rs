@@ -127,17 +127,29 @@ pub struct LaserDemo {
     pub written: Vec<PathBuf>,
 }
 
-/// Runs the standard speed workload once (128 lasers × 100 samples of 5 ns, 100 ps
-/// rectangular pulses, noiseless) and returns channel-samples per second. Calibration is
-/// set-up and is not timed.
+/// Runs of the speed workload whose median [`laser_channel_samples_per_s`] reports.
+pub const LASER_BENCH_RUNS: usize = 9;
+
+/// Runs the standard speed workload (128 lasers × 100 samples of 5 ns, 100 ps rectangular
+/// pulses, noiseless) [`LASER_BENCH_RUNS`] times and returns the median channel-samples per
+/// second. Calibration is set-up and is not timed.
+///
+/// Why a median: one run takes about 0.1 s, and on a shared 2-core box single runs of the
+/// same code swung 2.5× within a sitting; the median of nine is a typical run, as LSODA's
+/// one long run is an average.
 pub fn laser_channel_samples_per_s() -> Result<f64> {
     let array = LaserArray::new(&DeviceParams::default(), ArrayConfig::default())?;
     let inputs = standard_workload(128, 100, 1.0);
-    let t = std::time::Instant::now();
-    let out = array.run(&inputs, Record::None)?;
-    let secs = t.elapsed().as_secs_f64();
-    std::hint::black_box(out);
-    Ok((128 * 100) as f64 / secs)
+    let mut rates = Vec::with_capacity(LASER_BENCH_RUNS);
+    for _ in 0..LASER_BENCH_RUNS {
+        let t = std::time::Instant::now();
+        let out = array.run(&inputs, Record::None)?;
+        let secs = t.elapsed().as_secs_f64();
+        std::hint::black_box(out);
+        rates.push((128 * 100) as f64 / secs);
+    }
+    rates.sort_by(f64::total_cmp);
+    Ok(rates[LASER_BENCH_RUNS / 2])
 }
 
 const RED: RGBColor = RGBColor(214, 39, 40);
