@@ -14,10 +14,8 @@
 use dfbsa::array::standard_workload;
 use dfbsa::detect::{Detector, spikes_in_trace};
 use dfbsa::integrate::rk4;
-use dfbsa::sim::{RunOptions, simulate};
-use dfbsa::{
-    ArrayConfig, DeviceParams, LaserArray, PulseTrain, QuietSkip, Record, State, Tolerances,
-};
+use dfbsa::sim::simulate;
+use dfbsa::{ArrayConfig, DeviceParams, LaserArray, PulseTrain, Record, State};
 
 fn main() {
     let arg: Vec<String> = std::env::args().collect();
@@ -29,17 +27,7 @@ fn main() {
     let ch = &array.channels()[0];
     let model = ch.neuron.model();
     let ng2 = DeviceParams::default().absorber.transparency_density;
-    let opts = RunOptions {
-        tol: Tolerances {
-            quiet: config.tol.quiet.map(|q| QuietSkip {
-                settle_at_end: Some(0.5),
-                ..q
-            }),
-            ..config.tol
-        },
-        detector: config.detector,
-        record: Record::None,
-    };
+    let opts = config.channel_options(Record::None);
     let dt = 0.01e-12;
     let t_end = samples as f64 * config.period;
     let det = Detector::default();

@@ -7,8 +7,8 @@
 //! ```
 
 use dfbsa::array::standard_workload;
-use dfbsa::sim::{RunOptions, simulate};
-use dfbsa::{ArrayConfig, DeviceParams, LaserArray, PulseTrain, QuietSkip, Record, Tolerances};
+use dfbsa::sim::simulate;
+use dfbsa::{ArrayConfig, DeviceParams, LaserArray, PulseTrain, Record};
 
 fn main() {
     let config = ArrayConfig::default();
@@ -25,17 +25,7 @@ fn main() {
     // The one-laser integrator on each channel's drive, with the array's options.
     let ch = &array.channels()[0];
     let model = ch.neuron.model();
-    let opts = RunOptions {
-        tol: Tolerances {
-            quiet: config.tol.quiet.map(|q| QuietSkip {
-                settle_at_end: Some(0.5),
-                ..q
-            }),
-            ..config.tol
-        },
-        detector: config.detector,
-        record: Record::None,
-    };
+    let opts = config.channel_options(Record::None);
     let t_end = inputs.len() as f64 * config.period;
     let (mut steps, mut rejected, mut skipped, mut spikes) = (0u64, 0u64, 0u64, 0usize);
     // Accepted steps by their start's offset into the slot, 100 ps bins.

@@ -469,20 +469,23 @@ fn channel_run(
     })
 }
 
-/// The run options of a channel: only the spikes leave it, so the last stretch may settle
-/// analytically.
-fn channel_options(cfg: &ArrayConfig, record: Record) -> RunOptions {
-    let tol = Tolerances {
-        quiet: cfg.tol.quiet.map(|q| QuietSkip {
-            settle_at_end: Some(0.5),
-            ..q
-        }),
-        ..cfg.tol
-    };
-    RunOptions {
-        tol,
-        detector: cfg.detector,
-        record,
+impl ArrayConfig {
+    /// The run options of one channel of the array (what the one-laser integrator needs to
+    /// reproduce a channel): only the spikes leave it, so the last stretch may settle
+    /// analytically.
+    pub fn channel_options(&self, record: Record) -> RunOptions {
+        let tol = Tolerances {
+            quiet: self.tol.quiet.map(|q| QuietSkip {
+                settle_at_end: Some(0.5),
+                ..q
+            }),
+            ..self.tol
+        };
+        RunOptions {
+            tol,
+            detector: self.detector,
+            record,
+        }
     }
 }
 
@@ -527,7 +530,7 @@ fn run_amplitudes(
         mut langevin,
         mut scope,
     } = channel_run(cfg, c, ch, amps, seed, t_end)?;
-    let opts = channel_options(cfg, record);
+    let opts = cfg.channel_options(record);
     let r = simulate_piecewise(
         &segments,
         segments[0].1.rest_state(),
@@ -569,7 +572,7 @@ fn run_amplitudes_on_lanes(
             noise: noise.as_mut(),
         })
         .collect();
-    let opts = channel_options(cfg, Record::None);
+    let opts = cfg.channel_options(Record::None);
     // Without a scope nothing watches the steps: a closure that does nothing lets the
     // compiler drop the step records it would be handed.
     let results = if scopes.iter().all(Option::is_none) {
