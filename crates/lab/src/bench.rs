@@ -351,6 +351,8 @@ pub struct Ratio {
     pub met: bool,
     /// Units and the reference's source.
     pub note: String,
+    /// The ratio of every round (one value for a single round); `ratio` is their median.
+    pub per_round: Vec<f64>,
 }
 
 fn ratio(name: &str, photonav: f64, reference: f64, ratio: f64, target: f64, note: &str) -> Ratio {
@@ -362,7 +364,57 @@ fn ratio(name: &str, photonav: f64, reference: f64, ratio: f64, target: f64, not
         target,
         met: ratio >= target,
         note: note.to_string(),
+        per_round: vec![ratio],
     }
+}
+
+/// The median (the mean of the middle two for an even count); NaN for none.
+fn median(values: &[f64]) -> f64 {
+    let mut v: Vec<f64> = values.to_vec();
+    v.sort_by(f64::total_cmp);
+    match v.len() {
+        0 => f64::NAN,
+        n if n % 2 == 1 => v[n / 2],
+        n => 0.5 * (v[n / 2 - 1] + v[n / 2]),
+    }
+}
+
+/// The ratios of several rounds (each round: photonav's workloads, then the baselines, back
+/// to back) as one list: each ratio, photonav's figure and the reference's are the medians
+/// over the rounds, and `per_round` keeps every round's ratio.
+///
+/// Why rounds: this kind of shared machine drifts by up to 2× within minutes, and
+/// photonav and a baseline run tens of seconds apart. A ratio from one round can land in two
+/// different phases; the median of back-to-back pairs is what repeats.
+pub fn combine_rounds(rounds: &[Vec<Ratio>]) -> Vec<Ratio> {
+    let Some(first) = rounds.first() else {
+        return Vec::new();
+    };
+    first
+        .iter()
+        .enumerate()
+        .map(|(i, r)| {
+            let pick = |f: fn(&Ratio) -> f64| -> Vec<f64> {
+                rounds
+                    .iter()
+                    .filter_map(|round| round.get(i))
+                    .map(f)
+                    .collect()
+            };
+            let per_round = pick(|r| r.ratio);
+            let ratio = median(&per_round);
+            Ratio {
+                name: r.name.clone(),
+                photonav: median(&pick(|r| r.photonav)),
+                reference: median(&pick(|r| r.reference)),
+                ratio,
+                target: r.target,
+                met: ratio >= r.target,
+                note: r.note.clone(),
+                per_round,
+            }
+        })
+        .collect()
 }
 
 /// The ratios of issue 18 from photonav's figures and the baselines'.
@@ -440,16 +492,28 @@ pub fn ratios(m: &Measured, b: &Baselines) -> Vec<Ratio> {
 /// The text table of `photonav bench --compare`.
 pub fn render_ratios(ratios: &[Ratio]) -> String {
     let mut s = format!(
-        "{:<52} {:>12} {:>12} {:>9} {:>8}  {}\n",
-        "ratio", "photonav", "reference", "ratio", "target", "met"
+        "{:<52} {:>12} {:>12} {:>9} {:>15} {:>8}  {}\n",
+        "ratio", "photonav", "reference", "ratio", "rounds", "target", "met"
     );
     for r in ratios {
+        let lo = r.per_round.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = r
+            .per_round
+            .iter()
+            .copied()
+            .fold(f64::NEG_INFINITY, f64::max);
+        let spread = if r.per_round.len() > 1 {
+            format!("{lo:.2}-{hi:.2}")
+        } else {
+            "-".to_string()
+        };
         s += &format!(
-            "{:<52} {:>12.2} {:>12.2} {:>8.2}x {:>7.2}x  {}  ({})\n",
+            "{:<52} {:>12.2} {:>12.2} {:>8.2}x {:>15} {:>7.2}x  {}  ({})\n",
             r.name,
             r.photonav,
             r.reference,
             r.ratio,
+            spread,
             r.target,
             if r.met { "yes" } else { "NO" },
             r.note
@@ -458,16 +522,35 @@ pub fn render_ratios(ratios: &[Ratio]) -> String {
     s
 }
 
-/// The JSON of `photonav bench --compare --json`: [`to_json`]'s object plus `baselines` and
-/// `ratios`.
-pub fn compare_json(m: &Measured, b: &Baselines, r: &[Ratio]) -> serde_json::Value {
-    let mut v = to_json(m);
+/// The JSON of `photonav bench --compare --json` over its rounds: the first round's
+/// [`to_json`] object (machine and figures), `ratios` combined by [`combine_rounds`], and
+/// `rounds`, every round's figures, baselines and ratios.
+pub fn compare_json(rounds: &[(Measured, Baselines, Vec<Ratio>)]) -> serde_json::Value {
+    let combined = combine_rounds(&rounds.iter().map(|r| r.2.clone()).collect::<Vec<_>>());
+    let mut v = rounds
+        .first()
+        .map_or(serde_json::json!({}), |r| to_json(&r.0));
     if let serde_json::Value::Object(map) = &mut v {
+        let each: Vec<serde_json::Value> = rounds
+            .iter()
+            .map(|(m, b, r)| {
+                let mut one = to_json(m);
+                if let serde_json::Value::Object(o) = &mut one {
+                    o.remove("machine");
+                    o.insert(
+                        "baselines".into(),
+                        serde_json::to_value(b).unwrap_or_default(),
+                    );
+                    o.insert("ratios".into(), serde_json::to_value(r).unwrap_or_default());
+                }
+                one
+            })
+            .collect();
+        map.insert("rounds".into(), serde_json::Value::Array(each));
         map.insert(
-            "baselines".into(),
-            serde_json::to_value(b).unwrap_or_default(),
+            "ratios".into(),
+            serde_json::to_value(&combined).unwrap_or_default(),
         );
-        map.insert("ratios".into(), serde_json::to_value(r).unwrap_or_default());
     }
     v
 }
@@ -565,6 +648,32 @@ mod tests {
             ]
         );
         assert!(render_ratios(&r).contains("NO"));
+    }
+
+    #[test]
+    fn rounds_combine_into_medians() {
+        let r = |ratio: f64, ours: f64, theirs: f64| {
+            vec![super::ratio("x", ours, theirs, ratio, 2.5, "")]
+        };
+        // Three rounds: the medians are 2.6 (ratio), 260 (ours) and 100 (reference), though
+        // no single round has all three.
+        let c = combine_rounds(&[
+            r(2.0, 200.0, 100.0),
+            r(2.6, 260.0, 100.0),
+            r(3.0, 330.0, 110.0),
+        ]);
+        assert_eq!(c.len(), 1);
+        assert_eq!(
+            (c[0].ratio, c[0].photonav, c[0].reference),
+            (2.6, 260.0, 100.0)
+        );
+        assert_eq!(c[0].per_round, vec![2.0, 2.6, 3.0]);
+        assert!(c[0].met);
+        // Two rounds: the mean of the two; one round below the target is not enough to miss.
+        let c = combine_rounds(&[r(2.4, 1.0, 1.0), r(2.7, 1.0, 1.0)]);
+        assert!((c[0].ratio - 2.55).abs() < 1e-12 && c[0].met);
+        assert!(render_ratios(&c).contains("2.40-2.70"));
+        assert!(combine_rounds(&[]).is_empty());
     }
 
     #[test]

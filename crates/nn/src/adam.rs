@@ -17,8 +17,36 @@ struct Hyper {
 }
 
 impl Hyper {
-    /// The fused update of one contiguous piece of a tensor.
+    /// The fused update of one contiguous piece of a tensor, compiled for the widest SIMD
+    /// level of this CPU ([`crate::simd_level`]). The loop is memory- and `sqrt`/`div`-bound
+    /// (a million Critic weights per update) and the baseline x86-64 build runs it 4 lanes
+    /// wide. Every operation is IEEE-rounded at every width and nothing is fused, so the
+    /// numbers do not depend on the level.
     fn apply(&self, w: &mut [f32], g: &[f32], m: &mut [f32], v: &mut [f32]) {
+        #[cfg(target_arch = "x86_64")]
+        match crate::simd_level() {
+            // SAFETY: the level says this CPU has the instructions the function is built for.
+            crate::SimdLevel::Avx512 => return unsafe { self.apply_avx512(w, g, m, v) },
+            crate::SimdLevel::Avx2 => return unsafe { self.apply_avx2(w, g, m, v) },
+            crate::SimdLevel::Baseline => {}
+        }
+        self.apply_generic(w, g, m, v)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f")]
+    fn apply_avx512(&self, w: &mut [f32], g: &[f32], m: &mut [f32], v: &mut [f32]) {
+        self.apply_generic(w, g, m, v)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn apply_avx2(&self, w: &mut [f32], g: &[f32], m: &mut [f32], v: &mut [f32]) {
+        self.apply_generic(w, g, m, v)
+    }
+
+    #[inline(always)]
+    fn apply_generic(&self, w: &mut [f32], g: &[f32], m: &mut [f32], v: &mut [f32]) {
         for (((w, &g), m), v) in w.iter_mut().zip(g).zip(m.iter_mut()).zip(v.iter_mut()) {
             // A weight whose gradient stays 0 (a dead unit) has m shrink by β₁ each step into
             // subnormal floats after ~800 steps, and subnormal arithmetic is ~100× slower on
@@ -137,4 +165,36 @@ impl Adam {
 #[inline]
 fn flush_subnormal(x: f32) -> f32 {
     if x.abs() < f32::MIN_POSITIVE { 0.0 } else { x }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The SIMD build of the update gives the scalar loop's bits (no fused multiply-add, no
+    /// approximate square root), on lengths with and without a vector tail.
+    #[test]
+    fn simd_update_matches_the_plain_loop_bit_for_bit() {
+        let h = Hyper {
+            b1: 0.9,
+            b2: 0.999,
+            step_size: 1e-3 / (1.0 - 0.9f32.powi(3)),
+            inv_sqrt_bc2: 1.0 / (1.0 - 0.999f32.powi(3)).sqrt(),
+            eps: 1e-8,
+        };
+        for n in [1, 15, 16, 17, 1000] {
+            let wave = |k: usize, f: f32| ((k + 1) as f32 * f).sin() * 0.3;
+            let g: Vec<f32> = (0..n).map(|k| wave(k, 1.7)).collect();
+            let start = |f: f32| -> Vec<f32> { (0..n).map(|k| wave(k, f).abs()).collect() };
+            let (mut w1, mut m1, mut v1) = (start(0.3), start(0.5), start(0.9));
+            let (mut w2, mut m2, mut v2) = (w1.clone(), m1.clone(), v1.clone());
+            h.apply(&mut w1, &g, &mut m1, &mut v1);
+            h.apply_generic(&mut w2, &g, &mut m2, &mut v2);
+            let bits = |x: &[f32]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&w1), bits(&w2), "n = {n}");
+            assert_eq!(bits(&m1), bits(&m2));
+            assert_eq!(bits(&v1), bits(&v2));
+            assert_ne!(bits(&w1), bits(&start(0.3)), "the update moved nothing");
+        }
+    }
 }

@@ -20,6 +20,10 @@ pub struct BenchArgs {
     /// reference (scripts/baselines/lsoda_array.py) is built into the binary.
     #[arg(long, default_value = "../shared/baselines")]
     pub baselines: PathBuf,
+    /// With --compare: rounds of photonav's workloads and the baselines, back to back; each
+    /// ratio is the median over the rounds (this kind of machine drifts within minutes).
+    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..=20))]
+    pub rounds: u32,
 }
 
 /// Runs `photonav bench`.
@@ -40,8 +44,8 @@ pub fn run(args: &BenchArgs) -> Result<()> {
     } else {
         None
     };
-    let measured = lab::bench::measure(args.seconds)?;
     let Some(python) = python else {
+        let measured = lab::bench::measure(args.seconds)?;
         if args.json {
             println!("{}", lab::bench::to_json(&measured));
         } else {
@@ -49,22 +53,30 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         }
         return Ok(());
     };
-    if !args.json {
-        print!("{}", lab::bench::render_text(&measured));
-        println!(
-            "\nrunning the Python baselines in {} ...",
-            args.baselines.display()
-        );
+    let mut rounds = Vec::new();
+    for k in 1..=args.rounds {
+        let measured = lab::bench::measure(args.seconds)?;
+        if !args.json {
+            println!("round {k} of {}:", args.rounds);
+            print!("{}", lab::bench::render_text(&measured));
+            println!(
+                "running the Python baselines in {} ...\n",
+                args.baselines.display()
+            );
+        }
+        let baselines = lab::bench::run_baselines(&python, &args.baselines)?;
+        let ratios = lab::bench::ratios(&measured, &baselines);
+        rounds.push((measured, baselines, ratios));
     }
-    let baselines = lab::bench::run_baselines(&python, &args.baselines)?;
-    let ratios = lab::bench::ratios(&measured, &baselines);
     if args.json {
-        println!(
-            "{}",
-            lab::bench::compare_json(&measured, &baselines, &ratios)
-        );
+        println!("{}", lab::bench::compare_json(&rounds));
     } else {
-        print!("\n{}", lab::bench::render_ratios(&ratios));
+        let each: Vec<_> = rounds.iter().map(|r| r.2.clone()).collect();
+        println!("medians over {} rounds:", args.rounds);
+        print!(
+            "{}",
+            lab::bench::render_ratios(&lab::bench::combine_rounds(&each))
+        );
     }
     Ok(())
 }
