@@ -276,8 +276,9 @@ fn collect(
     stream: u64,
     episodes: usize,
 ) -> Result<(Vec<f32>, bool)> {
-    let mut mix: WorldMix = td3::train::mix_from_entries(&cfg.mix, cfg.seed ^ stream, None)?
-        .context("`mix`: needs at least one [[mix]] entry")?;
+    let mut mix: WorldMix =
+        td3::train::mix_from_entries(&cfg.mix, cfg.seed ^ stream, Default::default())?
+            .context("`mix`: needs at least one [[mix]] entry")?;
     let rng = &mut ChaCha8Rng::seed_from_u64(cfg.seed ^ stream);
     let noise = cfg.action_noise;
     let normal = rand_distr::Normal::new(0.0, noise.max(0.0)).expect("σ ≥ 0");

@@ -79,6 +79,9 @@ pub const RAYS: Limit = Limit::new("RAYS", "LiDAR rays", 100_000);
 pub const SNN_STEPS: Limit = Limit::new("SNN_STEPS", "spiking time steps T", 10_000);
 /// Earlier LiDAR scans stacked into an observation (the project uses 0 or 1).
 pub const OBS_HISTORY: Limit = Limit::new("OBS_HISTORY", "earlier scans in an observation", 64);
+/// Control periods between a command and its effect (`robot.action_delay`).
+pub const ACTION_DELAY: Limit =
+    Limit::new("ACTION_DELAY", "control periods of action delay", 1_000);
 /// Width of one hidden layer, Actor or Critic (the project uses 128 and 800).
 pub const HIDDEN: Limit = Limit::new("HIDDEN", "hidden-layer neurons", 65_536);
 /// Transitions in the replay buffer (the project uses 1e6).

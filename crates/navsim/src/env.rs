@@ -13,6 +13,7 @@ use crate::scenario::Scenario;
 use crate::world::{BroadPhase, World};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use std::collections::VecDeque;
 
 /// Values in an observation besides the sectors: goal distance, heading error, v, ω.
 pub const EXTRA_OBS: usize = 4;
@@ -74,6 +75,8 @@ pub struct Env {
     obs: Vec<f64>,
     /// Earlier scans whose sectors follow the present observation ([`Env::set_history`]).
     history: usize,
+    /// Commanded velocities not yet applied (`robot.action_delay` of them), oldest first.
+    pending: VecDeque<(f64, f64)>,
 }
 
 impl Env {
@@ -99,6 +102,7 @@ impl Env {
             readings: vec![0.0; rays],
             obs: vec![0.0; obs_len],
             history: 0,
+            pending: VecDeque::new(),
         }
     }
 
@@ -261,6 +265,10 @@ impl Env {
         self.v = 0.0;
         self.w = 0.0;
         self.steps = 0;
+        // A delayed robot stands still until its first command arrives.
+        self.pending.clear();
+        let delay = self.scenario.spec.robot.action_delay;
+        self.pending.extend(std::iter::repeat_n((0.0, 0.0), delay));
         self.observe();
         // No earlier scan yet: each history slot holds this first one.
         let (s, base) = (self.lidar.sectors, self.lidar.sectors + EXTRA_OBS);
@@ -317,10 +325,17 @@ impl Env {
         ))
     }
 
-    /// Applies `action` (clipped to `[-1, 1]²`) for one control period.
+    /// Applies `action` (clipped to `[-1, 1]²`) for one control period; with
+    /// `robot.action_delay = k`, the action of `k` steps ago is applied instead (the
+    /// observation's velocities are the applied ones, as odometry reports them).
     pub fn step(&mut self, action: [f64; 2]) -> StepOutcome {
         let robot = &self.scenario.spec.robot;
-        let (v, w) = action_to_velocity(action);
+        let mut command = action_to_velocity(action);
+        if let Some(oldest) = self.pending.pop_front() {
+            self.pending.push_back(command);
+            command = oldest;
+        }
+        let (v, w) = command;
         (self.pose, self.trig) = integrate_turning(self.pose, self.trig, v, w, robot.dt);
         self.v = v;
         self.w = w;

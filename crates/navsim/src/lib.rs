@@ -55,4 +55,4 @@ pub use scenario::{
     ScenarioSpec, TaskSpec, WorldSpec,
 };
 pub use world::{BroadPhase, GRID_MIN_SHAPES, World};
-pub use worldgen::{MixEpisode, WorldKind, WorldMix, WorldSource};
+pub use worldgen::{MixEpisode, WorldKind, WorldMix, WorldOverrides, WorldSource};

@@ -63,6 +63,8 @@ pub struct Lidar {
     pub sectors: usize,
     /// Gaussian reading noise (m).
     pub noise_std: f64,
+    /// Probability that a ray reads `range_max` (no echo).
+    pub dropout: f64,
     /// Ray directions in the robot frame, x and y apart (as are the ones below: the ray
     /// kernels of [`crate::rays`] run along these slices), padded with rays along the
     /// heading to whole blocks of [`LANES`].
@@ -95,6 +97,7 @@ impl Lidar {
             range_max: spec.range_max,
             sectors: spec.sectors,
             noise_std: spec.noise_std,
+            dropout: spec.dropout,
             rel_x: Vec::new(),
             rel_y: Vec::new(),
             dir_x: vec![0.0; padded],
@@ -206,6 +209,14 @@ impl Lidar {
             // a surface reads 0, and the broad phases must agree on it to the bit.
             for (o, &b) in out.iter_mut().zip(&buf) {
                 *o = b.min(range_max).max(range_min) + 0.0;
+            }
+        }
+        // After the noise, so a run without dropout draws the same numbers as before.
+        if self.dropout > 0.0 {
+            for o in out.iter_mut() {
+                if rng.random::<f64>() < self.dropout {
+                    *o = range_max;
+                }
             }
         }
         self.buf = buf;

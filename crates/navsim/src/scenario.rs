@@ -96,6 +96,11 @@ pub struct RobotSpec {
     pub collision_distance: f64,
     /// Distance to the goal below this is success (m).
     pub goal_tolerance: f64,
+    /// Control periods between a command and its effect: the robot applies the action it was
+    /// given this many steps earlier (standing still until the first one arrives). 0, the
+    /// default, applies it at once.
+    #[serde(skip_serializing_if = "is_zero_usize")]
+    pub action_delay: usize,
 }
 
 /// `[lidar]`.
@@ -114,6 +119,17 @@ pub struct LidarSpec {
     pub sectors: usize,
     /// Gaussian noise added to each reading before clipping (m).
     pub noise_std: f64,
+    /// Probability that a ray returns no echo and reads `range_max`, drawn per ray and scan
+    /// (dark or glossy surfaces, rain). 0, the default, drops nothing.
+    #[serde(skip_serializing_if = "is_zero_f64")]
+    pub dropout: f64,
+}
+
+fn is_zero_usize(v: &usize) -> bool {
+    *v == 0
+}
+fn is_zero_f64(v: &f64) -> bool {
+    *v == 0.0
 }
 
 /// `[episode]`.
@@ -193,6 +209,7 @@ impl Default for RobotSpec {
             dt: 0.1,
             collision_distance: 0.35,
             goal_tolerance: 0.3,
+            action_delay: 0,
         }
     }
 }
@@ -205,6 +222,7 @@ impl Default for LidarSpec {
             range_max: 10.0,
             sectors: 20,
             noise_std: 0.0,
+            dropout: 0.0,
         }
     }
 }
@@ -468,6 +486,15 @@ impl Scenario {
             ));
         }
         non_negative("lidar.noise_std", l.noise_std)?;
+        if !(0.0..1.0).contains(&l.dropout) {
+            return Err(err(
+                "lidar.dropout",
+                format!("must be a probability in [0, 1) (got {})", l.dropout),
+            ));
+        }
+        limits::ACTION_DELAY
+            .check(r.action_delay as u64)
+            .map_err(|e| err("robot.action_delay", e.to_string()))?;
         let e = &spec.episode;
         if e.max_steps == 0 {
             return Err(err("episode.max_steps", "must be ≥ 1".into()));

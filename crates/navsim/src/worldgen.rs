@@ -205,12 +205,66 @@ pub enum WorldSource {
     Generated(WorldKind),
 }
 
+/// Sensor and robot settings a training run imposes on every world it draws, whatever the
+/// world's own file says (unset: as written). The levers of robustness training: noisy and
+/// dropped LiDAR rays, late commands.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct WorldOverrides {
+    /// Replaces `lidar.noise_std` (m).
+    pub lidar_noise_std: Option<f64>,
+    /// Replaces `lidar.dropout` (probability per ray).
+    pub lidar_dropout: Option<f64>,
+    /// Replaces `robot.action_delay` (control periods).
+    pub action_delay: Option<usize>,
+}
+
+impl WorldOverrides {
+    /// Checks the values as a scenario file's would be checked; errors name the key.
+    pub fn validate(&self) -> Result<(), NavError> {
+        let bad = |key: &str, why: String| Err(NavError::invalid("<training overrides>", key, why));
+        if let Some(n) = self
+            .lidar_noise_std
+            .filter(|n| !(n.is_finite() && *n >= 0.0))
+        {
+            return bad(
+                "lidar_noise_std",
+                format!("must be a finite number ≥ 0 (got {n})"),
+            );
+        }
+        if let Some(p) = self.lidar_dropout.filter(|p| !(0.0..1.0).contains(p)) {
+            return bad(
+                "lidar_dropout",
+                format!("must be a probability in [0, 1) (got {p})"),
+            );
+        }
+        if let Some(k) = self.action_delay
+            && let Err(e) = limits::ACTION_DELAY.check(k as u64)
+        {
+            return bad("action_delay", e.to_string());
+        }
+        Ok(())
+    }
+
+    /// Writes the set values into `scenario`.
+    pub fn apply(&self, scenario: &mut Scenario) {
+        if let Some(n) = self.lidar_noise_std {
+            scenario.spec.lidar.noise_std = n;
+        }
+        if let Some(p) = self.lidar_dropout {
+            scenario.spec.lidar.dropout = p;
+        }
+        if let Some(k) = self.action_delay {
+            scenario.spec.robot.action_delay = k;
+        }
+    }
+}
+
 /// A weighted mix of worlds; each training episode draws its world from it.
 #[derive(Clone, Debug)]
 pub struct WorldMix {
     sources: Vec<WorldSource>,
     cumulative: Vec<f64>,
-    lidar_noise_std: Option<f64>,
+    overrides: WorldOverrides,
     /// Earlier scans in each observation ([`Env::set_history`]).
     history: usize,
     rng: ChaCha8Rng,
@@ -236,8 +290,8 @@ const MIX_STREAM: u64 = 0x6d69_7800_0000_0000;
 const REACH_RESOLUTION: f64 = 0.1;
 
 impl WorldMix {
-    /// A mix of `(source, weight)` entries drawn with `seed`; `lidar_noise_std` (when set)
-    /// replaces every world's `lidar.noise_std`.
+    /// A mix of `(source, weight)` entries drawn with `seed`; `overrides` are applied to
+    /// every world drawn.
     ///
     /// Errors name the entry (`mix[2].weight`) when a weight is not a finite number > 0,
     /// when the mix is empty, or when a scenario's observation width differs from the
@@ -245,7 +299,7 @@ impl WorldMix {
     pub fn new(
         entries: Vec<(WorldSource, f64)>,
         seed: u64,
-        lidar_noise_std: Option<f64>,
+        overrides: WorldOverrides,
     ) -> Result<WorldMix, NavError> {
         if entries.is_empty() {
             return Err(NavError::invalid(
@@ -254,13 +308,7 @@ impl WorldMix {
                 "needs at least one entry",
             ));
         }
-        if let Some(n) = lidar_noise_std.filter(|n| !(n.is_finite() && *n >= 0.0)) {
-            return Err(NavError::invalid(
-                "<mix>",
-                "lidar_noise_std",
-                format!("must be a finite number ≥ 0 (got {n})"),
-            ));
-        }
+        overrides.validate()?;
         let mut cumulative = Vec::with_capacity(entries.len());
         let mut total = 0.0;
         for (i, (_, w)) in entries.iter().enumerate() {
@@ -292,7 +340,7 @@ impl WorldMix {
         Ok(WorldMix {
             sources: entries.into_iter().map(|(s, _)| s).collect(),
             cumulative,
-            lidar_noise_std,
+            overrides,
             history: 0,
             rng: {
                 let mut rng = ChaCha8Rng::seed_from_u64(seed);
@@ -335,9 +383,7 @@ impl WorldMix {
                     (Scenario::from_spec(spec, k.name(), None)?, true)
                 }
             };
-            if let Some(n) = self.lidar_noise_std {
-                scenario.spec.lidar.noise_std = n;
-            }
+            self.overrides.apply(&mut scenario);
             let inflation = scenario
                 .spec
                 .robot
@@ -381,7 +427,7 @@ mod tests {
             .iter()
             .map(|(k, w)| (WorldSource::Generated(*k), *w))
             .collect();
-        WorldMix::new(entries, seed, None).unwrap()
+        WorldMix::new(entries, seed, WorldOverrides::default()).unwrap()
     }
 
     #[test]
@@ -430,14 +476,70 @@ mod tests {
                     (WorldSource::Generated(WorldKind::Rooms), w),
                 ],
                 0,
-                None,
+                WorldOverrides::default(),
             )
             .unwrap_err()
             .to_string();
             assert!(e.contains("mix[1].weight") && e.contains("> 0"), "{e}");
         }
-        let e = WorldMix::new(Vec::new(), 0, None).unwrap_err().to_string();
+        let e = WorldMix::new(Vec::new(), 0, WorldOverrides::default())
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("at least one entry"), "{e}");
+    }
+
+    #[test]
+    fn overrides_reach_every_drawn_world_and_bad_ones_are_named() {
+        let overrides = WorldOverrides {
+            lidar_noise_std: Some(0.03),
+            lidar_dropout: Some(0.1),
+            action_delay: Some(2),
+        };
+        let entries = vec![
+            (WorldSource::Generated(WorldKind::Rooms), 1.0),
+            (WorldSource::Generated(WorldKind::Clutter), 1.0),
+        ];
+        let mut m = WorldMix::new(entries.clone(), 5, overrides).unwrap();
+        for _ in 0..4 {
+            let episode = m.next_episode(Some(3.0)).unwrap();
+            let spec = &episode.env.scenario().spec;
+            assert_eq!(
+                (
+                    spec.lidar.noise_std,
+                    spec.lidar.dropout,
+                    spec.robot.action_delay
+                ),
+                (0.03, 0.1, 2)
+            );
+        }
+        for (bad, key) in [
+            (
+                WorldOverrides {
+                    lidar_dropout: Some(1.0),
+                    ..overrides
+                },
+                "lidar_dropout",
+            ),
+            (
+                WorldOverrides {
+                    lidar_noise_std: Some(-1.0),
+                    ..overrides
+                },
+                "lidar_noise_std",
+            ),
+            (
+                WorldOverrides {
+                    action_delay: Some(1 << 20),
+                    ..overrides
+                },
+                "action_delay",
+            ),
+        ] {
+            let e = WorldMix::new(entries.clone(), 5, bad)
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains(key), "{e}");
+        }
     }
 
     #[test]

@@ -317,3 +317,81 @@ fn history_holds_the_earlier_scans_of_a_plain_env() {
             .contains("obs_history")
     );
 }
+
+#[test]
+fn dropout_reads_range_max_at_its_rate_and_leaves_other_rays_alone() {
+    // In the walled 10 m × 10 m world every ray from the centre hits a wall within 7.1 m, so
+    // a reading of range_max (10 m) is a dropped ray and nothing else.
+    let scan = |extra: &str, seed: u64| {
+        let mut env = Env::new(scenario(extra), seed);
+        let mut all = Vec::new();
+        for _ in 0..40 {
+            env.reset_to(Pose::new(0.0, 0.0, 0.3), Vec2::new(4.0, 4.0), false)
+                .unwrap();
+            all.extend_from_slice(env.readings());
+        }
+        all
+    };
+    let quiet = scan("", 1);
+    assert!(quiet.iter().all(|&r| r < 7.2));
+    let dropped = scan("[lidar]\ndropout = 0.3\n", 1);
+    assert_eq!(dropped, scan("[lidar]\ndropout = 0.3\n", 1), "seeded");
+    let n = dropped.iter().filter(|&&r| r == 10.0).count() as f64;
+    // 7,200 rays at p = 0.3: 2,160 ± 39 expected.
+    let rate = n / dropped.len() as f64;
+    assert!((0.27..0.33).contains(&rate), "{rate}");
+    for (d, q) in dropped.iter().zip(&quiet) {
+        assert!(*d == 10.0 || d == q, "{d} vs {q}");
+    }
+    for bad in ["dropout = 1.0", "dropout = -0.1", "dropout = nan"] {
+        let text = format!("[world]\nwidth = 10.0\nheight = 10.0\n[lidar]\n{bad}\n");
+        let e = Scenario::from_toml(&text, "drop.toml", None)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("lidar.dropout") && e.contains("drop.toml"),
+            "{e}"
+        );
+    }
+}
+
+#[test]
+fn action_delay_applies_each_command_k_steps_late() {
+    let start = Pose::new(-1.0, 0.0, 0.0);
+    let goal = Vec2::new(4.0, 0.0);
+    let mut late = Env::new(scenario("[robot]\naction_delay = 2\n"), 0);
+    let mut now = Env::new(scenario(""), 0);
+    late.reset_to(start, goal, false).unwrap();
+    now.reset_to(start, goal, false).unwrap();
+    let commands = [[1.0, 0.0], [1.0, 1.0], [-1.0, -0.5], [0.2, 0.0]];
+    // The first two steps apply the "stand still" the delay starts with.
+    for a in &commands[..2] {
+        late.step(*a);
+        assert_eq!(
+            (late.pose().x, late.pose().y, late.pose().yaw),
+            (-1.0, 0.0, 0.0)
+        );
+        assert_eq!(&late.obs()[22..], &[0.0, 0.0]);
+    }
+    // Then the commands of two steps before, exactly as an undelayed robot takes them.
+    for a in &commands[2..] {
+        late.step(*a);
+    }
+    for a in &commands[..2] {
+        now.step(*a);
+    }
+    assert_eq!(late.pose(), now.pose());
+    assert_eq!(late.obs(), now.obs());
+    // A reset empties the queue again.
+    late.reset_to(start, goal, false).unwrap();
+    late.step([1.0, 0.0]);
+    assert_eq!(late.pose().x, -1.0);
+    let text = "[world]\nwidth = 10.0\nheight = 10.0\n[robot]\naction_delay = 5000\n";
+    let e = Scenario::from_toml(text, "late.toml", None)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("robot.action_delay") && e.contains("PHOTONAV_MAX_ACTION_DELAY"),
+        "{e}"
+    );
+}

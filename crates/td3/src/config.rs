@@ -282,6 +282,14 @@ pub struct TrainConfig {
     /// `lidar.noise_std` (the evaluation epochs keep `scenario`'s); unset = as written.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub train_lidar_noise: Option<f64>,
+    /// LiDAR dropout (probability that a ray reads `range_max`) of every training world,
+    /// replacing `lidar.dropout`; the evaluation epochs keep `scenario`'s. Unset = as written.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub train_lidar_dropout: Option<f64>,
+    /// Action delay (control periods) of every training world, replacing
+    /// `robot.action_delay`; the evaluation epochs keep `scenario`'s. Unset = as written.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub train_action_delay: Option<usize>,
     /// Training worlds: `[[mix]]` entries, one drawn per training episode by weight (the
     /// run's seed drives the draws). Empty: every episode in `scenario`. Evaluation epochs
     /// always run in `scenario`.
@@ -350,6 +358,8 @@ impl Default for TrainConfig {
             curriculum_successes: 12,
             progress_reward: 0.0,
             train_lidar_noise: None,
+            train_lidar_dropout: None,
+            train_action_delay: None,
             mix: Vec::new(),
             mix_from_step: None,
         }
@@ -582,6 +592,13 @@ impl TrainConfig {
         {
             return Err(range("train_lidar_noise", n, "must be ≥ 0 m"));
         }
+        if let Some(p) = self.train_lidar_dropout.filter(|p| !(0.0..1.0).contains(p)) {
+            return Err(range(
+                "train_lidar_dropout",
+                p,
+                "must be a probability in [0, 1)",
+            ));
+        }
         self.validate_mix()?;
         self.actor_config().map(|_| ())
     }
@@ -622,6 +639,9 @@ impl TrainConfig {
         lim("buffer_size", limits::BUFFER_SIZE, self.buffer_size as u64)?;
         lim("snn_steps", limits::SNN_STEPS, self.snn_steps as u64)?;
         lim("obs_history", limits::OBS_HISTORY, self.obs_history as u64)?;
+        if let Some(k) = self.train_action_delay {
+            lim("train_action_delay", limits::ACTION_DELAY, k as u64)?;
+        }
         lim("actor_h1", limits::HIDDEN, self.actor_h1 as u64)?;
         lim("actor_h2", limits::HIDDEN, self.actor_h2 as u64)?;
         lim(
@@ -661,6 +681,16 @@ impl TrainConfig {
             }
         } else {
             self.input_scale.clone()
+        }
+    }
+
+    /// What every training world is made to say ([`navsim::WorldOverrides`]): the
+    /// `train_lidar_*` and `train_action_delay` keys.
+    pub fn world_overrides(&self) -> navsim::WorldOverrides {
+        navsim::WorldOverrides {
+            lidar_noise_std: self.train_lidar_noise,
+            lidar_dropout: self.train_lidar_dropout,
+            action_delay: self.train_action_delay,
         }
     }
 
@@ -897,6 +927,21 @@ mod tests {
         );
         let e = bad("train_lidar_noise = -0.1\n");
         assert!(e.contains("train_lidar_noise"), "{e}");
+        for text in [
+            "train_lidar_dropout = 1.0\n",
+            "train_lidar_dropout = -0.5\n",
+        ] {
+            let e = bad(text);
+            assert!(
+                e.contains("train_lidar_dropout") && e.contains("[0, 1)"),
+                "{e}"
+            );
+        }
+        let e = bad("train_action_delay = 100000\n");
+        assert!(
+            e.contains("train_action_delay") && e.contains("PHOTONAV_MAX_ACTION_DELAY"),
+            "{e}"
+        );
         for v in ["-0.001", "0.5", "nan"] {
             let e = bad(&format!("layer2_current_noise = {v}\n"));
             assert!(

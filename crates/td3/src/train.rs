@@ -212,7 +212,7 @@ const MIX_SEED: u64 = 0x0a11_3e1d;
 /// The training world mix of `cfg` (`None` when `mix` is empty): scenario files loaded (an
 /// unreadable or invalid one is an error naming `mix[i].scenario`), generators as named.
 pub fn load_mix(cfg: &TrainConfig) -> Result<Option<WorldMix>, TrainError> {
-    mix_from_entries(&cfg.mix, cfg.seed ^ MIX_SEED, cfg.train_lidar_noise)
+    mix_from_entries(&cfg.mix, cfg.seed ^ MIX_SEED, cfg.world_overrides())
 }
 
 /// A world mix from `[[mix]]` entries already validated (exactly one of `scenario` and
@@ -220,7 +220,7 @@ pub fn load_mix(cfg: &TrainConfig) -> Result<Option<WorldMix>, TrainError> {
 pub fn mix_from_entries(
     mix: &[crate::config::MixEntry],
     seed: u64,
-    lidar_noise: Option<f64>,
+    overrides: navsim::WorldOverrides,
 ) -> Result<Option<WorldMix>, TrainError> {
     if mix.is_empty() {
         return Ok(None);
@@ -249,7 +249,7 @@ pub fn mix_from_entries(
         };
         entries.push((source, e.weight));
     }
-    Ok(Some(WorldMix::new(entries, seed, lidar_noise)?))
+    Ok(Some(WorldMix::new(entries, seed, overrides)?))
 }
 
 impl Trainer {
@@ -289,9 +289,7 @@ impl Trainer {
             }
             _ => {
                 let mut train_scenario = scenario.clone();
-                if let Some(n) = cfg.train_lidar_noise {
-                    train_scenario.spec.lidar.noise_std = n;
-                }
+                cfg.world_overrides().apply(&mut train_scenario);
                 let mut env = Env::new(train_scenario, cfg.seed ^ ENV_SEED);
                 env.set_history(cfg.obs_history)?;
                 env.set_goal_radius(curriculum.radius());
