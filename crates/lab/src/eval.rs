@@ -22,6 +22,9 @@ pub struct EvalOptions {
     pub episodes: usize,
     /// Seed of the episodes.
     pub seed: u64,
+    /// Sensor and actuation settings imposed on the scenario (LiDAR noise and dropout,
+    /// action delay): a robustness evaluation. Default: the scenario as written.
+    pub perturb: navsim::WorldOverrides,
 }
 
 fn check(opts: &EvalOptions) -> Result<Scenario> {
@@ -31,7 +34,10 @@ fn check(opts: &EvalOptions) -> Result<Scenario> {
     limits::EPISODES
         .check(opts.episodes as u64)
         .map_err(|e| anyhow::anyhow!("--episodes: {e}"))?;
-    Ok(Scenario::from_file(&opts.scenario)?)
+    opts.perturb.validate()?;
+    let mut scenario = Scenario::from_file(&opts.scenario)?;
+    opts.perturb.apply(&mut scenario);
+    Ok(scenario)
 }
 
 fn load_actor(opts: &EvalOptions) -> Result<SpikingActor> {

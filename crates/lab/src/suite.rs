@@ -46,6 +46,9 @@ pub struct SuiteOptions {
     pub policy: SuitePolicy,
     /// Worker threads (files run in parallel; results keep file order).
     pub jobs: usize,
+    /// Sensor and actuation settings imposed on every file (see
+    /// [`crate::eval::EvalOptions::perturb`]).
+    pub perturb: navsim::WorldOverrides,
 }
 
 /// One episode of a task.
@@ -311,8 +314,10 @@ fn run_file(
     file: &Path,
     episodes: usize,
     actor: Option<&SpikingActor>,
+    perturb: &navsim::WorldOverrides,
 ) -> Result<Vec<TaskEpisode>> {
-    let scenario = Scenario::from_file(file)?;
+    let mut scenario = Scenario::from_file(file)?;
+    perturb.apply(&mut scenario);
     let sectors = scenario.spec.lidar.sectors;
     let mut p = policy(actor, sectors);
     run_task_episodes(&scenario, episodes, &mut p, actor.map(|a| &a.config))
@@ -329,6 +334,7 @@ pub fn run_suite(
     if opts.files.is_empty() {
         bail!("the suite is empty");
     }
+    opts.perturb.validate()?;
     let actor = match &opts.policy {
         SuitePolicy::Model(p) => {
             Some(SpikingActor::load(p).with_context(|| format!("loading model {}", p.display()))?)
@@ -344,7 +350,7 @@ pub fn run_suite(
         opts.files
             .par_iter()
             .map(|f| {
-                let r = run_file(f, opts.episodes, actor.as_ref());
+                let r = run_file(f, opts.episodes, actor.as_ref(), &opts.perturb);
                 let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
                 progress(n, opts.files.len());
                 r
@@ -402,6 +408,7 @@ mod tests {
                 episodes: 2,
                 policy: SuitePolicy::GoalSeeker,
                 jobs: 2,
+                perturb: Default::default(),
             },
             &|_, _| {},
         )
@@ -434,6 +441,7 @@ mod tests {
             episodes: 1,
             policy: SuitePolicy::GoalSeeker,
             jobs: 1,
+            perturb: Default::default(),
         };
         let e = run_suite(&opts, &|_, _| {}).unwrap_err().to_string();
         assert!(e.contains("free.toml") && e.contains("[task]"), "{e}");

@@ -75,3 +75,47 @@ fn eval_runs_a_scenarios_task_and_suites_reject_free_scenarios() {
         "{err}"
     );
 }
+
+#[test]
+fn perturbation_flags_reach_the_episodes_and_bad_ones_are_refused() {
+    let run = |extra: &[&str]| {
+        let mut args = vec![
+            "eval",
+            "--goal-seeker",
+            "--episodes",
+            "12",
+            "--seed",
+            "3",
+            "--json",
+        ];
+        args.extend_from_slice(extra);
+        json(&photonav(&args))
+    };
+    let plain = run(&[]);
+    // Zero perturbations are the scenario as written, to the bit.
+    assert_eq!(
+        plain,
+        run(&[
+            "--lidar-noise",
+            "0",
+            "--lidar-dropout",
+            "0",
+            "--action-delay",
+            "0"
+        ])
+    );
+    // A robot that obeys 8 control periods (0.8 s) late steers a different course.
+    assert_ne!(
+        plain["avg_reward"],
+        run(&["--action-delay", "8"])["avg_reward"]
+    );
+    for (flag, value) in [
+        ("--lidar-dropout", "1"),
+        ("--lidar-noise", "-0.1"),
+        ("--action-delay", "1000000"),
+    ] {
+        let out = photonav(&["eval", "--goal-seeker", flag, value]);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success() && err.contains(flag), "{err}");
+    }
+}

@@ -54,6 +54,52 @@ pub struct EvalArgs {
     /// yardstick a learned policy should beat).
     #[arg(long, conflicts_with = "laser_in_the_loop")]
     pub goal_seeker: bool,
+    /// Robustness: LiDAR noise std (m) in place of the scenario's `lidar.noise_std`.
+    #[arg(long, value_name = "M", value_parser = parse_noise)]
+    pub lidar_noise: Option<f64>,
+    /// Robustness: probability that a ray reads range_max (no echo), in place of the
+    /// scenario's `lidar.dropout`.
+    #[arg(long, value_name = "P", value_parser = parse_probability)]
+    pub lidar_dropout: Option<f64>,
+    /// Robustness: control periods between a command and its effect, in place of the
+    /// scenario's `robot.action_delay`.
+    #[arg(long, value_name = "K", value_parser = parse_delay)]
+    pub action_delay: Option<usize>,
+}
+
+fn parse_noise(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && v >= 0.0 => Ok(v),
+        _ => Err(format!("must be a finite number of metres ≥ 0 (got {s})")),
+    }
+}
+
+fn parse_probability(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(p) if (0.0..1.0).contains(&p) => Ok(p),
+        _ => Err(format!("must be a probability in [0, 1) (got {s})")),
+    }
+}
+
+fn parse_delay(s: &str) -> Result<usize, String> {
+    let k: usize = s
+        .parse()
+        .map_err(|_| format!("must be a whole number of control periods (got {s})"))?;
+    limits::ACTION_DELAY
+        .check(k as u64)
+        .map_err(|e| e.to_string())?;
+    Ok(k)
+}
+
+impl EvalArgs {
+    /// The perturbations the flags ask for.
+    fn perturb(&self) -> navsim::WorldOverrides {
+        navsim::WorldOverrides {
+            lidar_noise_std: self.lidar_noise,
+            lidar_dropout: self.lidar_dropout,
+            action_delay: self.action_delay,
+        }
+    }
 }
 
 /// Runs `photonav eval`.
@@ -66,6 +112,7 @@ pub fn run(args: &EvalArgs) -> Result<()> {
         scenario: args.scenario.clone(),
         episodes: args.episodes.unwrap_or(100),
         seed: args.seed,
+        perturb: args.perturb(),
     };
     if args.laser_in_the_loop {
         return in_loop(args, opts);
@@ -172,6 +219,7 @@ fn suite(args: &EvalArgs) -> Result<()> {
             episodes: args.episodes.unwrap_or(1),
             policy,
             jobs: args.jobs,
+            perturb: args.perturb(),
         },
         &|done, _| bar.set_position(done as u64),
     )?;
