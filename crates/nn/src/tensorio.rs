@@ -104,7 +104,40 @@ pub fn to_bytes(
         })
         .collect::<Result<Vec<_>, safetensors::SafeTensorError>>()?;
     let meta: HashMap<String, String> = metadata.clone().into_iter().collect();
-    safetensors::serialize(views, Some(meta))
+    let mut bytes = safetensors::serialize(views, Some(meta))?;
+    sort_header(&mut bytes);
+    Ok(bytes)
+}
+
+/// Rewrites the JSON header of safetensors `bytes` with its keys sorted, in place.
+///
+/// `safetensors::serialize` takes the metadata as a `HashMap`, whose order differs from one
+/// process to the next, so the same tensors saved twice gave different files. Sorted, the
+/// same run writes the same bytes. The header keeps its length (same keys and values,
+/// compact JSON either way) and its padding; anything unexpected leaves `bytes` as it is.
+fn sort_header(bytes: &mut [u8]) {
+    let Some(len) = bytes
+        .get(..8)
+        .and_then(|b| <[u8; 8]>::try_from(b).ok())
+        .map(u64::from_le_bytes)
+        .and_then(|n| usize::try_from(n).ok())
+    else {
+        return;
+    };
+    let Some(header) = bytes.get_mut(8..8 + len) else {
+        return;
+    };
+    // serde_json's map is ordered by key (no `preserve_order` in this workspace).
+    let Ok(value) = serde_json::from_slice::<serde_json::Value>(header) else {
+        return;
+    };
+    let Ok(sorted) = serde_json::to_vec(&value) else {
+        return;
+    };
+    if sorted.len() <= header.len() {
+        header[..sorted.len()].copy_from_slice(&sorted);
+        header[sorted.len()..].fill(b' ');
+    }
 }
 
 /// Writes `bytes` to `path` crash-safely (temporary file, fsync, rename, folder fsync;
@@ -269,6 +302,29 @@ mod tests {
         let mut m = BTreeMap::new();
         m.insert("beta".to_string(), "0.5".to_string());
         (t, m)
+    }
+
+    /// Many metadata keys: a hash map's order would differ between two builds of the header
+    /// (each `HashMap` draws its own seed), the sorted header does not.
+    #[test]
+    fn the_same_tensors_give_the_same_bytes() {
+        let (t, _) = sample();
+        let m: BTreeMap<String, String> = (0..40)
+            .map(|k| (format!("key{k}"), format!("value{}", k * 7)))
+            .collect();
+        let first = to_bytes(&t, &m).unwrap();
+        for _ in 0..5 {
+            assert_eq!(to_bytes(&t, &m).unwrap(), first);
+        }
+        let n = u64::from_le_bytes(first[..8].try_into().unwrap()) as usize;
+        let header = std::str::from_utf8(&first[8..8 + n]).unwrap();
+        assert!(header.find("\"key0\"").unwrap() < header.find("\"key1\"").unwrap());
+        assert!(header.starts_with("{\"__metadata__\""), "{header}");
+        // Still a file the safetensors crate reads, with every value in place.
+        let st = safetensors::SafeTensors::deserialize(&first).unwrap();
+        assert_eq!(st.tensor("w").unwrap().shape(), &[2, 3]);
+        let (_, meta) = safetensors::SafeTensors::read_metadata(&first).unwrap();
+        assert_eq!(meta.metadata().as_ref().unwrap()["key39"], "value273");
     }
 
     #[test]
