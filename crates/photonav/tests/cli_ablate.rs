@@ -257,6 +257,45 @@ fn runs_in_parallel_skips_finished_resumes_started() {
         "--quiet",
     ]));
     assert!(e.contains("h16-T1/seed-0") && e.contains("actor_h1"), "{e}");
+
+    // `collect` evaluates each finished run's final Actor once and keeps it.
+    let e = ok(&photonav(&[
+        "ablate",
+        "collect",
+        s(&out),
+        "--eval-episodes",
+        "3",
+    ]));
+    assert_eq!(e.matches("final evaluation of").count(), 4, "{e}");
+    let fe: serde_json::Value =
+        serde_json::from_str(&read(&out.join("h8-T2/seed-1/final-eval.json"))).unwrap();
+    assert_eq!(fe["spec"]["episodes"], 3);
+    assert_eq!(fe["summary"]["episodes"], 3);
+    let rows = csv(&out.join("ablation.csv"));
+    assert!(rows.iter().all(|r| r["final_seeds"] == "2"), "{rows:?}");
+    let again = ok(&photonav(&[
+        "ablate",
+        "collect",
+        s(&out),
+        "--eval-episodes",
+        "3",
+    ]));
+    assert!(!again.contains("final evaluation of"), "{again}");
+    // Another episode count is another evaluation; --no-eval runs none.
+    let none = ok(&photonav(&[
+        "ablate",
+        "collect",
+        s(&out),
+        "--eval-episodes",
+        "4",
+        "--no-eval",
+    ]));
+    assert!(!none.contains("final evaluation of"), "{none}");
+    assert!(
+        csv(&out.join("ablation.csv"))
+            .iter()
+            .all(|r| r["final_seeds"] == "0")
+    );
 }
 
 #[test]
@@ -381,7 +420,15 @@ fn collect_aggregates_last_20_percent_by_hand() {
         ),
         ("0", "")
     );
+    // Two per-seed means 0.5 and 0.2: a resample's mean is 0.2, 0.35 or 0.5, so the 95%
+    // interval runs from 0.2 to 0.5. Both seeds first reach 80% at their first epoch (env
+    // steps 30 and 60); no model files, so no final evaluation.
+    assert!(close(get(0, "success_ci_lo"), 0.2) && close(get(0, "success_ci_hi"), 0.5));
+    assert_eq!(rows[0]["reach80_seeds"], "2");
+    assert!(close(get(0, "reach80_env_steps_mean"), 45.0));
+    assert_eq!(rows[0]["final_seeds"], "0");
     let md = read(&out.join("ablation.md"));
+    assert!(md.contains("35.0% [20.0%, 50.0%]"), "{md}");
     assert!(md.contains("35.0% ± 20.0% (seeds ± 21.2%)"), "{md}");
     assert!(md.contains("27.50 ± 15.28 (seeds ± 17.68)"), "{md}");
     assert!(

@@ -1,11 +1,14 @@
 //! Aggregation of an ablation folder: per seed the mean ± std over the last 20% of epochs,
 //! per setting across seeds, and the reports (`ablation.md`, `.csv`, figure).
 
+use super::claims::{self, Interval, Judgement};
 use super::{LOG_FILE, Plan, PlanSetting, RunState, grid::run_rel_dir, run_state};
 use crate::figures::ablation::{AblationFigure, Curves};
 use crate::runs::write_atomic;
-use crate::train::{CONFIG_FILE, METRICS_FILE, load_config};
-use anyhow::Result;
+use crate::train::{CONFIG_FILE, METRICS_FILE, MODEL_FILE, load_config};
+use anyhow::{Context, Result};
+use navsim::episode::EvalSummary;
+use serde::{Deserialize, Serialize};
 use std::fmt::Write;
 use std::path::Path;
 use td3::{EpochMetrics, tail_mean_std};
@@ -18,6 +21,77 @@ pub const CSV_FILE: &str = "ablation.csv";
 pub const SEEDS_CSV_FILE: &str = "ablation-seeds.csv";
 /// Figure stem (`.png`, `.svg`).
 pub const FIGURE_STEM: &str = "ablation";
+/// Each finished run's evaluation of its final Actor (written by `collect`, kept).
+pub const FINAL_EVAL_FILE: &str = "final-eval.json";
+/// Success rate whose first epoch `collect` reports ("time to first reach 80%").
+pub const REACH_SUCCESS: f64 = 0.8;
+
+/// How `collect` evaluates each finished run's final Actor: `episodes` fresh episodes of the
+/// run's scenario from `seed`, the same for every run (so settings meet the same episodes).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct FinalEvalSpec {
+    /// Episodes.
+    pub episodes: usize,
+    /// Seed of the episodes.
+    pub seed: u64,
+}
+
+impl Default for FinalEvalSpec {
+    /// 100 episodes from seed 0 (issue 16's "100 fresh evaluation episodes").
+    fn default() -> Self {
+        FinalEvalSpec {
+            episodes: 100,
+            seed: 0,
+        }
+    }
+}
+
+/// `final-eval.json`: what was run and how it went.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FinalEval {
+    /// Episodes and seed.
+    pub spec: FinalEvalSpec,
+    /// The scenario file evaluated (the run's training scenario).
+    pub scenario: String,
+    /// The outcome.
+    pub summary: EvalSummary,
+}
+
+/// The final evaluation of the finished run in `dir`: read from its `final-eval.json` when
+/// that holds `spec`; otherwise, when `evaluate`, run (its `model.safetensors` on its
+/// config's scenario) and written there; otherwise `None`.
+fn final_eval(
+    dir: &Path,
+    cfg: &td3::TrainConfig,
+    spec: FinalEvalSpec,
+    evaluate: bool,
+) -> Result<Option<FinalEval>> {
+    let path = dir.join(FINAL_EVAL_FILE);
+    if let Ok(text) = limits::read_to_string(&path)
+        && let Ok(found) = serde_json::from_str::<FinalEval>(&text)
+        && found.spec == spec
+    {
+        return Ok(Some(found));
+    }
+    if !evaluate || !dir.join(MODEL_FILE).is_file() {
+        return Ok(None);
+    }
+    let summary = crate::eval::evaluate_model(&crate::eval::EvalOptions {
+        model: dir.join(MODEL_FILE),
+        scenario: cfg.scenario.clone().into(),
+        episodes: spec.episodes,
+        seed: spec.seed,
+        perturb: Default::default(),
+    })
+    .with_context(|| format!("final evaluation of {}", dir.display()))?;
+    let found = FinalEval {
+        spec,
+        scenario: cfg.scenario.clone(),
+        summary,
+    };
+    write_atomic(&path, serde_json::to_string_pretty(&found)?.as_bytes())?;
+    Ok(Some(found))
+}
 
 /// Epochs in the tail window, exactly as [`tail_mean_std`] counts them.
 pub fn tail_len(n: usize, fraction: f64) -> usize {
@@ -69,6 +143,8 @@ pub struct SeedResult {
     pub rows: Vec<EpochMetrics>,
     /// Fraction of final epochs summarised (its config's `summary_fraction`).
     pub fraction: f64,
+    /// Its final Actor on fresh episodes, when evaluated.
+    pub final_eval: Option<FinalEval>,
 }
 
 impl SeedResult {
@@ -87,6 +163,19 @@ impl SeedResult {
     pub fn wall_s(&self) -> f64 {
         self.rows.last().map_or(0.0, |r| r.wall_s)
     }
+    /// The first epoch whose success rate reaches `threshold`: (env steps, wall seconds).
+    pub fn first_reach(&self, threshold: f64) -> Option<(u64, f64)> {
+        self.rows
+            .iter()
+            .find(|r| r.success_rate >= threshold)
+            .map(|r| (r.env_steps, r.wall_s))
+    }
+    /// Layer-1 and layer-2 firing rates at the last epoch.
+    pub fn firing(&self) -> (f64, f64) {
+        self.rows
+            .last()
+            .map_or((f64::NAN, f64::NAN), |r| (r.firing_l1, r.firing_l2))
+    }
 }
 
 /// One setting's finished seeds and their aggregate.
@@ -104,6 +193,45 @@ pub struct SettingResult {
     pub success: Option<Stat>,
 }
 
+/// A setting's per-seed values of one metric, their mean and its bootstrap interval.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SeedValues {
+    /// One value per seed that has it.
+    pub values: Vec<f64>,
+    /// Their mean (NaN without values).
+    pub mean: f64,
+    /// The 95% bootstrap interval of the mean (two seeds or more).
+    pub interval: Option<Interval>,
+}
+
+impl SeedValues {
+    fn of(values: Vec<f64>) -> SeedValues {
+        let mean = if values.is_empty() {
+            f64::NAN
+        } else {
+            values.iter().sum::<f64>() / values.len() as f64
+        };
+        SeedValues {
+            interval: claims::mean_interval(&values),
+            mean,
+            values,
+        }
+    }
+}
+
+/// The metrics that claims are judged on.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Metric {
+    /// Success over the last 20% of epochs (the paper's metric).
+    TailSuccess,
+    /// Average reward over the last 20% of epochs.
+    TailReward,
+    /// Success of the final Actor on the fresh episodes.
+    FinalSuccess,
+    /// Average reward of the final Actor on the fresh episodes.
+    FinalReward,
+}
+
 impl SettingResult {
     /// Aggregates the finished seeds of a setting.
     pub fn new(setting: PlanSetting, seeds_total: usize, seeds: Vec<SeedResult>) -> Self {
@@ -118,6 +246,82 @@ impl SettingResult {
             seeds_total,
             seeds,
         }
+    }
+
+    /// The per-seed values of `metric` (seeds without a final evaluation are left out of
+    /// the final-Actor metrics).
+    pub fn values(&self, metric: Metric) -> SeedValues {
+        let v = self
+            .seeds
+            .iter()
+            .filter_map(|s| match metric {
+                Metric::TailSuccess => Some(s.success().0),
+                Metric::TailReward => Some(s.reward().0),
+                Metric::FinalSuccess => s.final_eval.as_ref().map(|f| f.summary.success_rate),
+                Metric::FinalReward => s.final_eval.as_ref().map(|f| f.summary.avg_reward),
+            })
+            .collect();
+        SeedValues::of(v)
+    }
+
+    /// Seeds whose success first reached [`REACH_SUCCESS`], and their mean env steps and
+    /// wall seconds to that epoch.
+    pub fn reach(&self) -> (usize, f64, f64) {
+        let hits: Vec<(u64, f64)> = self
+            .seeds
+            .iter()
+            .filter_map(|s| s.first_reach(REACH_SUCCESS))
+            .collect();
+        let n = hits.len();
+        if n == 0 {
+            return (0, f64::NAN, f64::NAN);
+        }
+        let steps = hits.iter().map(|h| h.0 as f64).sum::<f64>() / n as f64;
+        let wall = hits.iter().map(|h| h.1).sum::<f64>() / n as f64;
+        (n, steps, wall)
+    }
+
+    /// Mean layer-1 and layer-2 firing rates at the seeds' last epochs.
+    pub fn firing(&self) -> (f64, f64) {
+        let n = self.seeds.len() as f64;
+        let (a, b) = self
+            .seeds
+            .iter()
+            .map(SeedResult::firing)
+            .fold((0.0, 0.0), |(a, b), (x, y)| (a + x, b + y));
+        if n == 0.0 {
+            (f64::NAN, f64::NAN)
+        } else {
+            (a / n, b / n)
+        }
+    }
+
+    /// The cells `ablation.csv` has after `wall_s`.
+    fn extra_cells(&self) -> Vec<String> {
+        let ci = |v: &SeedValues| match v.interval {
+            Some(i) => [num(i.lo), num(i.hi)],
+            None => [String::new(), String::new()],
+        };
+        let (ts, tr) = (
+            self.values(Metric::TailSuccess),
+            self.values(Metric::TailReward),
+        );
+        let (fs, fr) = (
+            self.values(Metric::FinalSuccess),
+            self.values(Metric::FinalReward),
+        );
+        let (reached, steps, _) = self.reach();
+        let (l1, l2) = self.firing();
+        let mut c = Vec::new();
+        c.extend(ci(&ts));
+        c.extend(ci(&tr));
+        c.push(fs.values.len().to_string());
+        c.push(num(fs.mean));
+        c.extend(ci(&fs));
+        c.push(num(fr.mean));
+        c.extend(ci(&fr));
+        c.extend([reached.to_string(), num(steps), num(l1), num(l2)]);
+        c
     }
 
     /// Per-epoch mean and std across seeds (over the epochs every seed has).
@@ -150,10 +354,26 @@ pub struct Report {
     pub settings: Vec<SettingResult>,
     /// Runs not finished: `setting/seed-s` and what state they are in.
     pub unfinished: Vec<(String, String)>,
+    /// The final evaluations asked for.
+    pub final_spec: FinalEvalSpec,
 }
 
-/// Reads every run of the ablation folder `out` (only finished runs are aggregated).
+/// Reads every run of the ablation folder `out` (only finished runs are aggregated), with
+/// their final evaluations where `final-eval.json` holds them. [`collect_evaluating`] also
+/// runs the missing ones.
 pub fn collect(out: &Path) -> Result<Report> {
+    collect_evaluating(out, FinalEvalSpec::default(), false, &|_| {})
+}
+
+/// [`collect`], evaluating (when `evaluate`) every finished run's final Actor as `spec` says
+/// unless its `final-eval.json` already holds that; `on_eval` hears of each evaluation
+/// before it runs.
+pub fn collect_evaluating(
+    out: &Path,
+    spec: FinalEvalSpec,
+    evaluate: bool,
+    on_eval: &dyn Fn(&str),
+) -> Result<Report> {
     let plan = Plan::load(out)?;
     let mut settings = Vec::new();
     let mut unfinished = Vec::new();
@@ -168,11 +388,23 @@ pub fn collect(out: &Path) -> Result<Report> {
                 continue;
             };
             match run_state(&dir, cfg.total_steps) {
-                RunState::Finished => seeds.push(SeedResult {
-                    seed,
-                    rows: crate::metrics_csv::read(&dir.join(METRICS_FILE))?,
-                    fraction: cfg.summary_fraction,
-                }),
+                RunState::Finished => {
+                    let cached = final_eval(&dir, &cfg, spec, false)?;
+                    let final_eval = match cached {
+                        Some(f) => Some(f),
+                        None if evaluate => {
+                            on_eval(&id);
+                            final_eval(&dir, &cfg, spec, true)?
+                        }
+                        None => None,
+                    };
+                    seeds.push(SeedResult {
+                        seed,
+                        rows: crate::metrics_csv::read(&dir.join(METRICS_FILE))?,
+                        fraction: cfg.summary_fraction,
+                        final_eval,
+                    })
+                }
                 RunState::Started => {
                     let rows = crate::metrics_csv::read(&dir.join(METRICS_FILE))?;
                     let at = rows.last().map_or(0, |r| r.env_steps);
@@ -194,6 +426,7 @@ pub fn collect(out: &Path) -> Result<Report> {
         plan,
         settings,
         unfinished,
+        final_spec: spec,
     })
 }
 
@@ -238,13 +471,198 @@ fn ours(s: Option<Stat>, percent: bool) -> String {
     }
 }
 
+/// `m [lo, hi]` with `percent` (success) or two decimals (reward); `—` without values.
+fn with_interval(v: &SeedValues, percent: bool) -> String {
+    if v.values.is_empty() {
+        return "—".into();
+    }
+    let f = |x: f64| {
+        if percent {
+            format!("{:.1}%", 100.0 * x)
+        } else {
+            format!("{x:.2}")
+        }
+    };
+    match v.interval {
+        Some(i) => format!("{} [{}, {}]", f(v.mean), f(i.lo), f(i.hi)),
+        None => format!("{} (one seed)", f(v.mean)),
+    }
+}
+
 impl Report {
+    /// The setting named `name`.
+    pub fn setting(&self, name: &str) -> Option<&SettingResult> {
+        self.settings.iter().find(|r| r.setting.name == name)
+    }
+
+    /// Every claim of the plan judged on `metric`.
+    pub fn judgements(&self, metric: Metric) -> Vec<Judgement> {
+        let values: Vec<(String, Vec<f64>)> = self
+            .settings
+            .iter()
+            .map(|r| (r.setting.name.clone(), r.values(metric).values))
+            .collect();
+        self.plan
+            .claims
+            .iter()
+            .map(|c| {
+                claims::judge(c, |name| {
+                    values
+                        .iter()
+                        .find(|(n, _)| n == name)
+                        .map(|(_, v)| v.as_slice())
+                })
+            })
+            .collect()
+    }
+
+    /// Pairs of settings for which the paper reports identical numbers (all four).
+    pub fn duplicated_paper_rows(&self) -> Vec<(&str, &str)> {
+        let mut out = Vec::new();
+        for (i, a) in self.settings.iter().enumerate() {
+            for b in &self.settings[i + 1..] {
+                if let (Some(pa), Some(pb)) = (&a.setting.paper, &b.setting.paper)
+                    && pa == pb
+                {
+                    out.push((a.setting.label.as_str(), b.setting.label.as_str()));
+                }
+            }
+        }
+        out
+    }
+
+    /// The markdown sections on intervals, speed, claims and the paper's table.
+    fn markdown_analysis(&self, s: &mut String) {
+        let n = self.final_spec.episodes;
+        let _ = writeln!(s, "## Intervals, speed and firing\n");
+        let _ = writeln!(
+            s,
+            "Brackets: 95% percentile-bootstrap interval of the mean over seeds ({} \
+             resamples, fixed seed; two seeds at least). \"Final Actor\": each run's \
+             `model.safetensors` on {n} fresh episodes of its scenario from seed {} (the same \
+             episodes for every run; `{FINAL_EVAL_FILE}` in each run folder). \"First at 80%\": \
+             the first evaluation epoch with success ≥ 80%, averaged over the seeds that \
+             reached it.\n",
+            claims::RESAMPLES,
+            self.final_spec.seed
+        );
+        let _ = writeln!(
+            s,
+            "| Setting | Success, last 20% | Reward, last 20% | Final Actor: success | Final Actor: reward | First at 80% | Firing L1 / L2 |"
+        );
+        let _ = writeln!(s, "|---|---|---|---|---|---|---|");
+        for r in &self.settings {
+            let (reached, steps, wall) = r.reach();
+            let reach = if r.seeds.is_empty() {
+                "—".to_string()
+            } else if reached == 0 {
+                format!("never (0 of {})", r.seeds.len())
+            } else {
+                format!(
+                    "{}k steps, {:.1} min ({reached} of {} seeds)",
+                    (steps / 1000.0).round(),
+                    wall / 60.0,
+                    r.seeds.len()
+                )
+            };
+            let (l1, l2) = r.firing();
+            let firing = if l1.is_finite() && l2.is_finite() {
+                format!("{l1:.2} / {l2:.2}")
+            } else {
+                "—".to_string()
+            };
+            let _ = writeln!(
+                s,
+                "| {} | {} | {} | {} | {} | {reach} | {firing} |",
+                r.setting.label,
+                with_interval(&r.values(Metric::TailSuccess), true),
+                with_interval(&r.values(Metric::TailReward), false),
+                with_interval(&r.values(Metric::FinalSuccess), true),
+                with_interval(&r.values(Metric::FinalReward), false),
+            );
+        }
+        if !self.plan.claims.is_empty() {
+            self.markdown_claims(s);
+        }
+        let dups = self.duplicated_paper_rows();
+        if !dups.is_empty() {
+            let _ = writeln!(s, "\n## The paper's table\n");
+            for (a, b) in dups {
+                let _ = writeln!(
+                    s,
+                    "- The paper reports the same four numbers (reward mean and std, success \
+                     mean and std) for **{a}** and **{b}**, which are different trainings: two \
+                     independent runs agreeing to every digit is implausible, so one row was \
+                     probably not measured on its own. Here each is trained and reported on its \
+                     own."
+                );
+            }
+        }
+        let _ = writeln!(s);
+    }
+
+    /// The claims section: each claim's verdicts and the differences behind them.
+    fn markdown_claims(&self, s: &mut String) {
+        let _ = writeln!(s, "\n## The paper's claims\n");
+        let _ = writeln!(
+            s,
+            "Judged on success (the paper's metric, then the final Actor): a claim **holds** \
+             when every difference's 95% interval lies on its side (above 0 for \"beats\", \
+             inside ± the margin for \"equal\"), **does not hold** when one lies on the other \
+             side (below 0; away from 0 for \"equal\"), and **cannot be decided** otherwise.\n"
+        );
+        let tail = self.judgements(Metric::TailSuccess);
+        let fin = self.judgements(Metric::FinalSuccess);
+        let label = |name: &str| {
+            self.setting(name)
+                .map_or(name.to_string(), |r| r.setting.label.clone())
+        };
+        let show = |x: &claims::Comparison| match x.interval {
+            Some(i) => format!(
+                "{:+.1} points [{:+.1}, {:+.1}]",
+                100.0 * x.difference,
+                100.0 * i.lo,
+                100.0 * i.hi
+            ),
+            None if x.difference.is_finite() => {
+                format!("{:+.1} points (too few seeds)", 100.0 * x.difference)
+            }
+            None => "no seeds".to_string(),
+        };
+        for ((c, t), f) in self.plan.claims.iter().zip(&tail).zip(&fin) {
+            let margin = c.margin.map_or(String::new(), |m| {
+                format!(" (margin ±{:.0} points)", 100.0 * m)
+            });
+            let _ = writeln!(
+                s,
+                "- **{}**{margin}: {} on the paper's metric; {} on the final Actor.",
+                c.text,
+                t.verdict.words(),
+                f.verdict.words()
+            );
+            for (ct, cf) in t.comparisons.iter().zip(&f.comparisons) {
+                let _ = writeln!(
+                    s,
+                    "  - {} − {}: {} (paper's metric), {} (final Actor)",
+                    label(&ct.a),
+                    label(&ct.b),
+                    show(ct),
+                    show(cf)
+                );
+            }
+        }
+    }
+
     /// `ablation.csv`: one row per setting (success as a fraction; empty = no finished seed).
     pub fn csv(&self) -> String {
         let mut s = String::from(
             "setting,label,seeds_finished,seeds_total,tail_epochs,reward_mean,reward_pooled_std,\
              reward_seed_std,success_mean,success_pooled_std,success_seed_std,paper_reward_mean,\
-             paper_reward_std,paper_success_mean,paper_success_std,wall_s\n",
+             paper_reward_std,paper_success_mean,paper_success_std,wall_s,success_ci_lo,\
+             success_ci_hi,reward_ci_lo,reward_ci_hi,final_seeds,final_success_mean,\
+             final_success_ci_lo,final_success_ci_hi,final_reward_mean,final_reward_ci_lo,\
+             final_reward_ci_hi,reach80_seeds,reach80_env_steps_mean,firing_l1_mean,\
+             firing_l2_mean\n",
         );
         for r in &self.settings {
             let st = |x: Option<Stat>| match x {
@@ -277,6 +695,7 @@ impl Report {
             .chain(st(r.success).into_iter().map(num))
             .chain(p.into_iter().map(num))
             .chain([num(wall)])
+            .chain(r.extra_cells())
             .collect();
             s.push_str(&cells.join(","));
             s.push('\n');
@@ -287,15 +706,18 @@ impl Report {
     /// `ablation-seeds.csv`: one row per finished run.
     pub fn seeds_csv(&self) -> String {
         let mut s = String::from(
-            "setting,seed,epochs,tail_epochs,env_steps,wall_s,reward_mean,reward_std,success_mean,success_std\n",
+            "setting,seed,epochs,tail_epochs,env_steps,wall_s,reward_mean,reward_std,success_mean,\
+             success_std,final_success,final_reward,reach80_env_steps,firing_l1,firing_l2\n",
         );
         for r in &self.settings {
             for x in &r.seeds {
                 let (rm, rs) = x.reward();
                 let (sm, ss) = x.success();
+                let fe = x.final_eval.as_ref().map(|f| f.summary);
+                let (l1, l2) = x.firing();
                 let _ = writeln!(
                     s,
-                    "{},{},{},{},{},{},{},{},{},{}",
+                    "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
                     r.setting.name,
                     x.seed,
                     x.rows.len(),
@@ -305,7 +727,13 @@ impl Report {
                     num(rm),
                     num(rs),
                     num(sm),
-                    num(ss)
+                    num(ss),
+                    fe.map_or(String::new(), |f| num(f.success_rate)),
+                    fe.map_or(String::new(), |f| num(f.avg_reward)),
+                    x.first_reach(REACH_SUCCESS)
+                        .map_or(String::new(), |(n, _)| n.to_string()),
+                    num(l1),
+                    num(l2)
                 );
             }
         }
@@ -384,6 +812,7 @@ impl Report {
             s,
             "![Curves per setting, mean ± std across seeds]({FIGURE_STEM}.png)\n"
         );
+        self.markdown_analysis(&mut s);
         let _ = writeln!(s, "## Per seed\n");
         let _ = writeln!(
             s,

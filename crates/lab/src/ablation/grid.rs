@@ -10,6 +10,10 @@
 //! label = "128×128, T = 1"   # optional, for tables and figures
 //! paper = { avg_reward = 58.22, avg_reward_std = 17.29, success_rate = 0.80, success_rate_std = 0.083 }
 //! constrained = false        # any other key is a TrainConfig key
+//! [[claim]]                  # optional: a statement the grid tests (see `claims`)
+//! text = "128×128 is the best hidden size"
+//! best = "128x128-T1"
+//! over = ["100x100-T1"]
 //! ```
 //! Precedence: base < `[overrides]` < the setting's keys < the seed from `seeds`.
 
@@ -21,7 +25,7 @@ use td3::TrainConfig;
 /// Keys of a `[[setting]]` that are not TrainConfig keys.
 const SETTING_KEYS: [&str; 3] = ["name", "label", "paper"];
 /// Top-level keys of a grid file.
-const TOP_KEYS: [&str; 4] = ["base", "seeds", "overrides", "setting"];
+const TOP_KEYS: [&str; 5] = ["base", "seeds", "overrides", "setting", "claim"];
 
 /// The paper's reported numbers for a setting (its Table 2; success as a fraction).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -61,6 +65,8 @@ pub struct Grid {
     pub seeds: Vec<u64>,
     /// Settings in file order.
     pub settings: Vec<Setting>,
+    /// The paper's statements the grid tests, in file order.
+    pub claims: Vec<super::claims::Claim>,
 }
 
 /// One run of the grid: a setting at a seed, in `OUT/<setting>/seed-<seed>/`.
@@ -106,7 +112,10 @@ pub fn parse(text: &str, path: &Path) -> Result<Grid> {
     let file = path.display();
     let doc: toml::Table = toml::from_str(text).map_err(|e| anyhow!("grid {file}: {e}"))?;
     if let Some(k) = doc.keys().find(|k| !TOP_KEYS.contains(&k.as_str())) {
-        bail!("grid {file}: unknown key `{k}` (allowed: base, seeds, [overrides], [[setting]])");
+        bail!(
+            "grid {file}: unknown key `{k}` (allowed: base, seeds, [overrides], [[setting]], \
+             [[claim]])"
+        );
     }
 
     let base_cfg = match doc.get("base") {
@@ -162,11 +171,32 @@ pub fn parse(text: &str, path: &Path) -> Result<Grid> {
         }
         settings.push(s);
     }
+    let claims =
+        parse_claims(doc.get("claim"), &settings).map_err(|e| anyhow!("grid {file}: {e}"))?;
     Ok(Grid {
         path: path.to_path_buf(),
         seeds,
         settings,
+        claims,
     })
+}
+
+fn parse_claims(
+    v: Option<&toml::Value>,
+    settings: &[Setting],
+) -> Result<Vec<super::claims::Claim>> {
+    let Some(v) = v else {
+        return Ok(Vec::new());
+    };
+    let claims: Vec<super::claims::Claim> = v
+        .clone()
+        .try_into()
+        .map_err(|e| anyhow!("[[claim]]: {e} (keys: text, best + over, or same + margin)"))?;
+    let names: Vec<&str> = settings.iter().map(|s| s.name.as_str()).collect();
+    for c in &claims {
+        c.validate(&names)?;
+    }
+    Ok(claims)
 }
 
 fn parse_seeds(v: Option<&toml::Value>) -> Result<Vec<u64>> {

@@ -7,6 +7,7 @@
 //! `ablation.md`, `ablation.csv`, `ablation-seeds.csv`, `ablation.png` / `.svg`.
 
 pub mod aggregate;
+pub mod claims;
 pub mod grid;
 pub mod local;
 pub mod slurm;
@@ -33,6 +34,9 @@ pub struct Plan {
     pub seeds: Vec<u64>,
     /// Settings in grid order.
     pub settings: Vec<PlanSetting>,
+    /// The claims the grid tests (none in plans written before claims existed).
+    #[serde(default)]
+    pub claims: Vec<claims::Claim>,
 }
 
 /// A setting as recorded in the plan.
@@ -64,6 +68,7 @@ impl Plan {
                     paper: s.paper.clone(),
                 })
                 .collect(),
+            claims: grid.claims.clone(),
         }
     }
 

@@ -59,13 +59,33 @@ pub enum AblateAction {
     Collect {
         /// The ablation folder (holds plan.json).
         out: PathBuf,
+        /// Fresh episodes on which each finished run's final Actor is evaluated (kept in
+        /// the run folder's final-eval.json, so a second collect does not rerun them).
+        #[arg(long, default_value_t = 100, value_parser = clap::value_parser!(u64).range(1..=100_000))]
+        eval_episodes: u64,
+        /// Seed of those episodes (the same for every run).
+        #[arg(long, default_value_t = 0)]
+        eval_seed: u64,
+        /// Do not run missing final evaluations (use those already kept).
+        #[arg(long)]
+        no_eval: bool,
     },
 }
 
 /// Runs `photonav ablate`.
 pub fn run(args: &AblateArgs) -> Result<()> {
-    if let Some(AblateAction::Collect { out }) = &args.action {
-        return collect(out);
+    if let Some(AblateAction::Collect {
+        out,
+        eval_episodes,
+        eval_seed,
+        no_eval,
+    }) = &args.action
+    {
+        let spec = aggregate::FinalEvalSpec {
+            episodes: *eval_episodes as usize,
+            seed: *eval_seed,
+        };
+        return collect(out, spec, !no_eval);
     }
     let (Some(grid_path), Some(out)) = (&args.grid, &args.out) else {
         bail!(
@@ -112,7 +132,8 @@ pub fn run(args: &AblateArgs) -> Result<()> {
     }
     let exe = std::env::current_exe().context("cannot find the photonav executable")?;
     let outcomes = execute_with_bar(&exe, &jobs, args.jobs, &stop, args.quiet);
-    collect(out)?;
+    // The final evaluations are left to `ablate collect`: a grid run only aggregates.
+    collect(out, aggregate::FinalEvalSpec::default(), false)?;
 
     lab::ablation::local::summarize(&jobs, &outcomes)
 }
@@ -194,8 +215,10 @@ fn emit_slurm(dir: &Path, out: &Path, jobs: &[Job], res: &Resources) -> Result<(
     Ok(())
 }
 
-fn collect(out: &Path) -> Result<()> {
-    let report = aggregate::collect(out)?;
+fn collect(out: &Path, spec: aggregate::FinalEvalSpec, evaluate: bool) -> Result<()> {
+    let report = aggregate::collect_evaluating(out, spec, evaluate, &|id| {
+        eprintln!("final evaluation of {id} ({} episodes)", spec.episodes)
+    })?;
     report.write(out)?;
     let finished: usize = report.settings.iter().map(|s| s.seeds.len()).sum();
     eprintln!(
