@@ -392,7 +392,7 @@ pub fn collect_evaluating(
                     let cached = final_eval(&dir, &cfg, spec, false)?;
                     let final_eval = match cached {
                         Some(f) => Some(f),
-                        None if evaluate => {
+                        None if evaluate && dir.join(MODEL_FILE).is_file() => {
                             on_eval(&id);
                             final_eval(&dir, &cfg, spec, true)?
                         }
