@@ -89,9 +89,23 @@ impl Measured {
     }
 }
 
-/// Runs every workload (about `seconds` for the env, fixed-size blocks for the rest).
-pub fn measure(seconds: f64) -> Result<Measured> {
-    let machine = machine();
+/// A workload and the reference it is compared with: in a round of `--compare` each group's
+/// photonav figures and its baseline run back to back, seconds apart.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Group {
+    /// The env (against the NumPy env).
+    Env,
+    /// The TD3 update and the Actor (against PyTorch).
+    Learner,
+    /// The laser array (against scipy LSODA).
+    Laser,
+}
+
+/// Every group, in the order they run.
+pub const GROUPS: [Group; 3] = [Group::Env, Group::Learner, Group::Laser];
+
+/// One group's figures (about `seconds` for the env, fixed-size blocks for the rest).
+pub fn measure_group(group: Group, seconds: f64) -> Result<Vec<Figure>> {
     let mut figures = Vec::new();
     let mut push = |key: &str, value: f64, what: &str| {
         figures.push(Figure {
@@ -100,59 +114,97 @@ pub fn measure(seconds: f64) -> Result<Measured> {
             what: what.to_string(),
         })
     };
-    push(
-        "env_steps_per_s",
-        navsim::workload::env_steps_per_s(seconds),
-        "default arena, 180 rays, 4 random boxes, 2 moving discs, one core",
-    );
-    for batch in [64, 256] {
-        let ups = td3::bench::td3_updates_per_s(batch);
-        let gflops = td3::bench::update_gflops(batch, ups);
-        let paired = td3::bench::gemm_fraction(batch);
-        push(
-            &format!("td3_updates_per_s_b{batch}"),
-            ups,
-            &format!(
-                "one TD3 update, batch {batch}, spiking Actor 24x128x128x2 + twin Critics 800x600, 2 threads"
-            ),
-        );
-        push(
-            &format!("td3_gflop_per_s_b{batch}"),
-            gflops,
-            "matrix-product GFLOP/s of that update (the baselines' FLOP count)",
-        );
-        push(
-            &format!("td3_gflop_per_s_paired_b{batch}"),
-            paired.update_gflops,
-            "the same, in the median pair of 7 run interleaved with plain gemm",
-        );
-        push(
-            &format!("gemm_gflop_per_s_b{batch}"),
-            paired.gemm_gflops,
-            "plain gemm on the same shapes and FLOPs, 2 threads, in that pair: the practical limit",
-        );
-        push(
-            &format!("td3_gemm_fraction_b{batch}"),
-            paired.fraction,
-            "TD3 update GFLOP/s / plain gemm GFLOP/s (median of the 7 pairs)",
-        );
+    match group {
+        Group::Env => push(
+            "env_steps_per_s",
+            navsim::workload::env_steps_per_s(seconds),
+            "default arena, 180 rays, 4 random boxes, 2 moving discs, one core",
+        ),
+        Group::Learner => {
+            for batch in [64, 256] {
+                let ups = td3::bench::td3_updates_per_s(batch);
+                let gflops = td3::bench::update_gflops(batch, ups);
+                let paired = td3::bench::gemm_fraction(batch);
+                push(
+                    &format!("td3_updates_per_s_b{batch}"),
+                    ups,
+                    &format!(
+                        "one TD3 update, batch {batch}, spiking Actor 24x128x128x2 + twin Critics 800x600, 2 threads"
+                    ),
+                );
+                push(
+                    &format!("td3_gflop_per_s_b{batch}"),
+                    gflops,
+                    "matrix-product GFLOP/s of that update (the baselines' FLOP count)",
+                );
+                push(
+                    &format!("td3_gflop_per_s_paired_b{batch}"),
+                    paired.update_gflops,
+                    "the same, in the median pair of 7 run interleaved with plain gemm",
+                );
+                push(
+                    &format!("gemm_gflop_per_s_b{batch}"),
+                    paired.gemm_gflops,
+                    "plain gemm on the same shapes and FLOPs, 2 threads, in that pair: the practical limit",
+                );
+                push(
+                    &format!("td3_gemm_fraction_b{batch}"),
+                    paired.fraction,
+                    "TD3 update GFLOP/s / plain gemm GFLOP/s (median of the 7 pairs)",
+                );
+            }
+            push(
+                "actor_inference_us",
+                snn::bench::actor_inference_us(),
+                "spiking Actor on one state, T = 1, one core, batch-1 path",
+            );
+            push(
+                "actor_act_batched_us",
+                snn::bench::actor_act_batched_us(),
+                "the same through the general (batched) SpikingActor::act",
+            );
+        }
+        Group::Laser => push(
+            "laser_channel_samples_per_s",
+            crate::laser::laser_channel_samples_per_s()?,
+            "128 lasers x 100 samples of 5 ns, 100 ps pulses, noiseless, all cores, median of 9 runs",
+        ),
     }
-    push(
-        "actor_inference_us",
-        snn::bench::actor_inference_us(),
-        "spiking Actor on one state, T = 1, one core, batch-1 path",
-    );
-    push(
-        "actor_act_batched_us",
-        snn::bench::actor_act_batched_us(),
-        "the same through the general (batched) SpikingActor::act",
-    );
-    push(
-        "laser_channel_samples_per_s",
-        crate::laser::laser_channel_samples_per_s()?,
-        "128 lasers x 100 samples of 5 ns, 100 ps pulses, noiseless, all cores, median of 9 runs",
-    );
+    Ok(figures)
+}
+
+/// Runs every workload (about `seconds` for the env, fixed-size blocks for the rest).
+pub fn measure(seconds: f64) -> Result<Measured> {
+    let machine = machine();
+    let mut figures = Vec::new();
+    for g in GROUPS {
+        figures.extend(measure_group(g, seconds)?);
+    }
     Ok(Measured { machine, figures })
+}
+
+/// One round of `--compare`: each group's workloads, then at once its baseline (with
+/// `python`, scripts in `dir`), and the ratios of the round.
+pub fn compare_round(
+    seconds: f64,
+    python: &Path,
+    dir: &Path,
+) -> Result<(Measured, Baselines, Vec<Ratio>)> {
+    let mut m = Measured {
+        machine: machine(),
+        figures: Vec::new(),
+    };
+    let mut b = Baselines {
+        torch: BTreeMap::new(),
+        numpy: BTreeMap::new(),
+        lsoda: BTreeMap::new(),
+    };
+    for g in GROUPS {
+        m.figures.extend(measure_group(g, seconds)?);
+        run_baseline(g, python, dir, &mut b)?;
+    }
+    let r = ratios(&m, &b);
+    Ok((m, b, r))
 }
 
 /// Three decimals are plenty for a speed figure.
@@ -293,10 +345,10 @@ fn script_output(name: &str, out: &Output) -> Result<BTreeMap<String, f64>> {
     Ok(parse_key_values(&String::from_utf8_lossy(&out.stdout)))
 }
 
-/// Runs the baselines of `dir` with `python`: `torch_td3_update.py --batch 256,64`,
-/// `np_nav_env.py --steps 20000` and [`LSODA_SCRIPT`] on [`LSODA_CHANNELS`] lasers. Checks
-/// that the keys the ratios need are there.
-pub fn run_baselines(python: &Path, dir: &Path) -> Result<Baselines> {
+/// Runs one group's baseline of `dir` with `python` into `into`: `torch_td3_update.py
+/// --batch 256,64`, `np_nav_env.py --steps 20000`, or [`LSODA_SCRIPT`] on
+/// [`LSODA_CHANNELS`] lasers. Checks that the keys the ratios need are there.
+pub fn run_baseline(group: Group, python: &Path, dir: &Path, into: &mut Baselines) -> Result<()> {
     let script = |name: &str| -> Result<PathBuf> {
         let p = dir.join(name);
         if !p.is_file() {
@@ -307,31 +359,64 @@ pub fn run_baselines(python: &Path, dir: &Path) -> Result<Baselines> {
         }
         Ok(p)
     };
-    let (torch_py, numpy_py) = (script("torch_td3_update.py")?, script("np_nav_env.py")?);
-    let torch = run_script(python, &torch_py, &["--batch", "256,64"])?;
-    let numpy = run_script(python, &numpy_py, &["--steps", "20000"])?;
-    let lsoda_name = "scripts/baselines/lsoda_array.py";
-    let channels = LSODA_CHANNELS.to_string();
-    let lsoda = run_script_text(python, lsoda_name, LSODA_SCRIPT, &["--channels", &channels])?;
-    for (map, key, file) in [
-        (&torch, "batch64_updates_per_s", torch_py.as_path()),
-        (&torch, "batch256_updates_per_s", &torch_py),
-        (&torch, "actor_infer_batch1_T1_us_median", &torch_py),
-        (&numpy, "steps_per_s", &numpy_py),
-        (&lsoda, "channel_samples_per_s", Path::new(lsoda_name)),
-    ] {
-        if !map.contains_key(key) {
+    let need = |map: &BTreeMap<String, f64>, keys: &[&str], file: &str| -> Result<()> {
+        match keys.iter().find(|k| !map.contains_key(**k)) {
+            Some(key) => bail!("{file}: its output has no `{key}: <number>` line"),
+            None => Ok(()),
+        }
+    };
+    match group {
+        Group::Learner => {
+            let py = script("torch_td3_update.py")?;
+            let torch = run_script(python, &py, &["--batch", "256,64"])?;
+            need(
+                &torch,
+                &[
+                    "batch64_updates_per_s",
+                    "batch256_updates_per_s",
+                    "actor_infer_batch1_T1_us_median",
+                ],
+                &py.display().to_string(),
+            )?;
+            into.torch = torch;
+        }
+        Group::Env => {
+            let py = script("np_nav_env.py")?;
+            let numpy = run_script(python, &py, &["--steps", "20000"])?;
+            need(&numpy, &["steps_per_s"], &py.display().to_string())?;
+            into.numpy = numpy;
+        }
+        Group::Laser => {
+            let name = "scripts/baselines/lsoda_array.py";
+            let channels = LSODA_CHANNELS.to_string();
+            let lsoda = run_script_text(python, name, LSODA_SCRIPT, &["--channels", &channels])?;
+            need(&lsoda, &["channel_samples_per_s"], name)?;
+            into.lsoda = lsoda;
+        }
+    }
+    Ok(())
+}
+
+/// Runs every baseline of `dir` with `python` ([`run_baseline`] for each group; the scripts
+/// are checked to exist first).
+pub fn run_baselines(python: &Path, dir: &Path) -> Result<Baselines> {
+    for name in ["torch_td3_update.py", "np_nav_env.py"] {
+        if !dir.join(name).is_file() {
             bail!(
-                "{}: its output has no `{key}: <number>` line",
-                file.display()
+                "no {} (pass the baselines folder with --baselines DIR)",
+                dir.join(name).display()
             );
         }
     }
-    Ok(Baselines {
-        torch,
-        numpy,
-        lsoda,
-    })
+    let mut b = Baselines {
+        torch: BTreeMap::new(),
+        numpy: BTreeMap::new(),
+        lsoda: BTreeMap::new(),
+    };
+    for g in GROUPS {
+        run_baseline(g, python, dir, &mut b)?;
+    }
+    Ok(b)
 }
 
 /// One ratio against its target.
@@ -379,13 +464,13 @@ fn median(values: &[f64]) -> f64 {
     }
 }
 
-/// The ratios of several rounds (each round: photonav's workloads, then the baselines, back
-/// to back) as one list: each ratio, photonav's figure and the reference's are the medians
+/// The ratios of several rounds (each round: every workload followed at once by its
+/// baseline, [`compare_round`]) as one list: each ratio, photonav's figure and the reference's are the medians
 /// over the rounds, and `per_round` keeps every round's ratio.
 ///
-/// Why rounds: this kind of shared machine drifts by up to 2× within minutes, and
-/// photonav and a baseline run tens of seconds apart. A ratio from one round can land in two
-/// different phases; the median of back-to-back pairs is what repeats.
+/// Why rounds: this kind of shared machine drifts by up to 2× within minutes. A ratio from
+/// one round can still land in two different phases; the median over rounds is what
+/// repeats.
 pub fn combine_rounds(rounds: &[Vec<Ratio>]) -> Vec<Ratio> {
     let Some(first) = rounds.first() else {
         return Vec::new();

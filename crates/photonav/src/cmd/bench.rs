@@ -20,7 +20,7 @@ pub struct BenchArgs {
     /// reference (scripts/baselines/lsoda_array.py) is built into the binary.
     #[arg(long, default_value = "../shared/baselines")]
     pub baselines: PathBuf,
-    /// With --compare: rounds of photonav's workloads and the baselines, back to back; each
+    /// With --compare: rounds, each running every workload and at once its baseline; each
     /// ratio is the median over the rounds (this kind of machine drifts within minutes).
     #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..=20))]
     pub rounds: u32,
@@ -55,18 +55,20 @@ pub fn run(args: &BenchArgs) -> Result<()> {
     };
     let mut rounds = Vec::new();
     for k in 1..=args.rounds {
-        let measured = lab::bench::measure(args.seconds)?;
         if !args.json {
-            println!("round {k} of {}:", args.rounds);
-            print!("{}", lab::bench::render_text(&measured));
-            println!(
-                "running the Python baselines in {} ...\n",
+            eprintln!(
+                "round {k} of {}: each workload, then its baseline in {} ...",
+                args.rounds,
                 args.baselines.display()
             );
         }
-        let baselines = lab::bench::run_baselines(&python, &args.baselines)?;
-        let ratios = lab::bench::ratios(&measured, &baselines);
-        rounds.push((measured, baselines, ratios));
+        let round = lab::bench::compare_round(args.seconds, &python, &args.baselines)?;
+        if !args.json {
+            println!("round {k} of {}:", args.rounds);
+            print!("{}", lab::bench::render_text(&round.0));
+            println!();
+        }
+        rounds.push(round);
     }
     if args.json {
         println!("{}", lab::bench::compare_json(&rounds));
