@@ -120,7 +120,8 @@ pub struct LidarSpec {
     /// Gaussian noise added to each reading before clipping (m).
     pub noise_std: f64,
     /// Probability that a ray returns no echo and reads `range_max`, drawn per ray and scan
-    /// (dark or glossy surfaces, rain). 0, the default, drops nothing.
+    /// (dark or glossy surfaces, rain). 0, the default, drops nothing. Like the noise, it
+    /// reaches the collision test by reading, not the one by overlap.
     #[serde(skip_serializing_if = "is_zero_f64")]
     pub dropout: f64,
 }
