@@ -397,9 +397,9 @@ pub fn run_baseline(group: Group, python: &Path, dir: &Path, into: &mut Baseline
     Ok(())
 }
 
-/// Runs every baseline of `dir` with `python` ([`run_baseline`] for each group; the scripts
-/// are checked to exist first).
-pub fn run_baselines(python: &Path, dir: &Path) -> Result<Baselines> {
+/// Checks that `dir` holds the shared baselines' scripts, so that a missing one is an error
+/// before minutes of photonav's own workloads rather than after.
+pub fn check_baselines(dir: &Path) -> Result<()> {
     for name in ["torch_td3_update.py", "np_nav_env.py"] {
         if !dir.join(name).is_file() {
             bail!(
@@ -408,6 +408,13 @@ pub fn run_baselines(python: &Path, dir: &Path) -> Result<Baselines> {
             );
         }
     }
+    Ok(())
+}
+
+/// Runs every baseline of `dir` with `python` ([`run_baseline`] for each group; the scripts
+/// are checked to exist first).
+pub fn run_baselines(python: &Path, dir: &Path) -> Result<Baselines> {
+    check_baselines(dir)?;
     let mut b = Baselines {
         torch: BTreeMap::new(),
         numpy: BTreeMap::new(),

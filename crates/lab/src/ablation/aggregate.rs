@@ -58,13 +58,14 @@ pub struct FinalEval {
 }
 
 /// The final evaluation of the finished run in `dir`: read from its `final-eval.json` when
-/// that holds `spec`; otherwise, when `evaluate`, run (its `model.safetensors` on its
-/// config's scenario) and written there; otherwise `None`.
+/// that holds `spec`; otherwise, when `announce` is given and the run has a
+/// `model.safetensors`, announced, run (on the config's scenario) and written there;
+/// otherwise `None`.
 fn final_eval(
     dir: &Path,
     cfg: &td3::TrainConfig,
     spec: FinalEvalSpec,
-    evaluate: bool,
+    announce: Option<&dyn Fn()>,
 ) -> Result<Option<FinalEval>> {
     let path = dir.join(FINAL_EVAL_FILE);
     if let Ok(text) = limits::read_to_string(&path)
@@ -73,9 +74,10 @@ fn final_eval(
     {
         return Ok(Some(found));
     }
-    if !evaluate || !dir.join(MODEL_FILE).is_file() {
+    let Some(announce) = announce.filter(|_| dir.join(MODEL_FILE).is_file()) else {
         return Ok(None);
-    }
+    };
+    announce();
     let summary = crate::eval::evaluate_model(&crate::eval::EvalOptions {
         model: dir.join(MODEL_FILE),
         scenario: cfg.scenario.clone().into(),
@@ -389,15 +391,9 @@ pub fn collect_evaluating(
             };
             match run_state(&dir, cfg.total_steps) {
                 RunState::Finished => {
-                    let cached = final_eval(&dir, &cfg, spec, false)?;
-                    let final_eval = match cached {
-                        Some(f) => Some(f),
-                        None if evaluate && dir.join(MODEL_FILE).is_file() => {
-                            on_eval(&id);
-                            final_eval(&dir, &cfg, spec, true)?
-                        }
-                        None => None,
-                    };
+                    let announce = || on_eval(&id);
+                    let final_eval =
+                        final_eval(&dir, &cfg, spec, evaluate.then_some(&announce as &dyn Fn()))?;
                     seeds.push(SeedResult {
                         seed,
                         rows: crate::metrics_csv::read(&dir.join(METRICS_FILE))?,

@@ -40,6 +40,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
                 args.baselines.display()
             );
         }
+        lab::bench::check_baselines(&args.baselines)?;
         Some(python)
     } else {
         None
