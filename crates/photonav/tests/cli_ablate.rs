@@ -439,6 +439,43 @@ fn collect_aggregates_last_20_percent_by_hand() {
     let seeds = read(&out.join("ablation-seeds.csv"));
     assert!(seeds.contains("\nh16-T1,0,10,2,300,0,15,"), "{seeds}");
     assert!(out.join("ablation.png").is_file() && out.join("ablation.svg").is_file());
+
+    // One page for several folders: the preface under the title, each grid a section with
+    // its headings one level down and its links relative to the page, and of the unfinished
+    // runs only the missing seeds (a run in progress elsewhere does not change the page).
+    let preface = dir.path().join("preface.md");
+    std::fs::write(&preface, "Why these grids.\n").unwrap();
+    let page = dir.path().join("page.md");
+    ok(&photonav(&[
+        "ablate",
+        "collect",
+        s(&out),
+        "--page",
+        s(&page),
+        "--preface",
+        s(&preface),
+    ]));
+    let p = read(&page);
+    assert!(
+        p.starts_with("# The paper's Table 2, rerun\n\nWhy these grids.\n"),
+        "{p}"
+    );
+    assert!(
+        p.contains("](abl/ablation.md)") && p.contains("](abl/ablation.png)"),
+        "{p}"
+    );
+    assert!(p.contains("\n### Intervals, speed and firing\n"), "{p}");
+    assert!(p.contains("35.0% [20.0%, 50.0%]"), "{p}");
+    assert!(p.contains("\n- 8×8, T = 2: seeds 0, 1\n"), "{p}");
+    assert!(!p.contains("started: 100"), "{p}");
+    let e = fails(&photonav(&[
+        "ablate",
+        "collect",
+        s(&out),
+        "--preface",
+        s(&preface),
+    ]));
+    assert!(e.contains("--page"), "{e}");
 }
 
 #[test]

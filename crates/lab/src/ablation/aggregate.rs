@@ -485,6 +485,88 @@ fn with_interval(v: &SeedValues, percent: bool) -> String {
     }
 }
 
+/// How a report is laid out: as its own page (`ablation.md` in the grid folder) or as a
+/// section of a page that holds several grids.
+struct Layout {
+    /// The report's heading.
+    title: String,
+    /// Its heading level (1 = `#`); its sections are one level below.
+    level: usize,
+    /// Prefix of links to the grid folder's files (`""` inside it).
+    base: String,
+    /// List each unfinished run's state (a page lists only the missing seeds).
+    run_states: bool,
+}
+
+impl Layout {
+    fn h2(&self) -> String {
+        "#".repeat(self.level + 1)
+    }
+}
+
+/// A final-Actor cell: [`with_interval`], and how many of the finished seeds it covers when
+/// some lack a final evaluation (their model was not kept).
+fn final_cell(r: &SettingResult, metric: Metric, percent: bool) -> String {
+    let v = r.values(metric);
+    let cell = with_interval(&v, percent);
+    if v.values.len() == r.seeds.len() {
+        cell
+    } else {
+        format!("{cell} ({} of {} seeds)", v.values.len(), r.seeds.len())
+    }
+}
+
+/// One page holding several grids' reports, each a section: the grids in `reports`
+/// (folder, report), the page at `page` (links to each folder's files are made relative to
+/// the page's folder), the command that regenerates it, and a hand-written `preface`
+/// (markdown placed under the title: what the grids are for, what the numbers say).
+pub fn page_markdown(
+    reports: &[(&Path, &Report)],
+    page: &Path,
+    command: &str,
+    preface: &str,
+) -> String {
+    let here = page.parent().unwrap_or(Path::new(""));
+    let mut s = String::new();
+    let _ = writeln!(s, "# The paper's Table 2, rerun\n");
+    if !preface.trim().is_empty() {
+        let _ = writeln!(s, "{}\n", preface.trim_end());
+    }
+    let _ = writeln!(
+        s,
+        "## The grids\n\nThis page is generated from the committed per-run files by\n\n    {command}\n\nEach grid's folder \
+         holds its runs (`config.toml`, `metrics.csv`, `summary.json`, `{FINAL_EVAL_FILE}`), its \
+         own `{MD_FILE}`, `{CSV_FILE}`, `{SEEDS_CSV_FILE}` and figure.\n"
+    );
+    for (dir, report) in reports {
+        let rel = dir.strip_prefix(here).unwrap_or(dir);
+        let base = format!("{}/", rel.display());
+        let _ = writeln!(
+            s,
+            "- [`{}`]({base}{MD_FILE}): grid `{}`",
+            rel.display(),
+            report.plan.grid
+        );
+    }
+    let _ = writeln!(s);
+    for (dir, report) in reports {
+        let rel = dir.strip_prefix(here).unwrap_or(dir);
+        s.push_str(&report.markdown_with(&Layout {
+            title: format!(
+                "Grid `{}` ([`{}/`]({}/))",
+                report.plan.grid,
+                rel.display(),
+                rel.display()
+            ),
+            level: 2,
+            base: format!("{}/", rel.display()),
+            run_states: false,
+        }));
+        s.push('\n');
+    }
+    s
+}
+
 impl Report {
     /// The setting named `name`.
     pub fn setting(&self, name: &str) -> Option<&SettingResult> {
@@ -528,9 +610,9 @@ impl Report {
     }
 
     /// The markdown sections on intervals, speed, claims and the paper's table.
-    fn markdown_analysis(&self, s: &mut String) {
+    fn markdown_analysis(&self, s: &mut String, l: &Layout) {
         let n = self.final_spec.episodes;
-        let _ = writeln!(s, "## Intervals, speed and firing\n");
+        let _ = writeln!(s, "{} Intervals, speed and firing\n", l.h2());
         let _ = writeln!(
             s,
             "Brackets: 95% percentile-bootstrap interval of the mean over seeds ({} \
@@ -573,16 +655,16 @@ impl Report {
                 r.setting.label,
                 with_interval(&r.values(Metric::TailSuccess), true),
                 with_interval(&r.values(Metric::TailReward), false),
-                with_interval(&r.values(Metric::FinalSuccess), true),
-                with_interval(&r.values(Metric::FinalReward), false),
+                final_cell(r, Metric::FinalSuccess, true),
+                final_cell(r, Metric::FinalReward, false),
             );
         }
         if !self.plan.claims.is_empty() {
-            self.markdown_claims(s);
+            self.markdown_claims(s, l);
         }
         let dups = self.duplicated_paper_rows();
         if !dups.is_empty() {
-            let _ = writeln!(s, "\n## The paper's table\n");
+            let _ = writeln!(s, "\n{} The paper's table\n", l.h2());
             for (a, b) in dups {
                 let _ = writeln!(
                     s,
@@ -598,8 +680,8 @@ impl Report {
     }
 
     /// The claims section: each claim's verdicts and the differences behind them.
-    fn markdown_claims(&self, s: &mut String) {
-        let _ = writeln!(s, "\n## The paper's claims\n");
+    fn markdown_claims(&self, s: &mut String, l: &Layout) {
+        let _ = writeln!(s, "\n{} The paper's claims\n", l.h2());
         let _ = writeln!(
             s,
             "Judged on success (the paper's metric, then the final Actor): a claim **holds** \
@@ -738,6 +820,16 @@ impl Report {
 
     /// `ablation.md`: our table beside the paper's, per-seed numbers, unfinished runs.
     pub fn markdown(&self, out: &Path) -> String {
+        self.markdown_with(&Layout {
+            title: format!("Ablation: {}", out.display()),
+            level: 1,
+            base: String::new(),
+            run_states: true,
+        })
+    }
+
+    /// The report laid out as `l` says (its own page, or a section of a page).
+    fn markdown_with(&self, l: &Layout) -> String {
         let mut s = String::new();
         let finished: usize = self.settings.iter().map(|r| r.seeds.len()).sum();
         let total: usize = self.settings.iter().map(|r| r.seeds_total).sum();
@@ -752,7 +844,7 @@ impl Report {
             .flat_map(|r| r.seeds.iter().map(|s| s.fraction))
             .collect();
         let fraction = fractions.first().copied().unwrap_or(0.2);
-        let _ = writeln!(s, "# Ablation: {}\n", out.display());
+        let _ = writeln!(s, "{} {}\n", "#".repeat(l.level), l.title);
         let _ = writeln!(
             s,
             "Grid `{}`, seeds {:?}: {finished} of {total} runs finished, {} of training wall \
@@ -806,10 +898,11 @@ impl Report {
         }
         let _ = writeln!(
             s,
-            "![Curves per setting, mean ± std across seeds]({FIGURE_STEM}.png)\n"
+            "![Curves per setting, mean ± std across seeds]({}{FIGURE_STEM}.png)\n",
+            l.base
         );
-        self.markdown_analysis(&mut s);
-        let _ = writeln!(s, "## Per seed\n");
+        self.markdown_analysis(&mut s, l);
+        let _ = writeln!(s, "{} Per seed\n", l.h2());
         let _ = writeln!(
             s,
             "| Setting | Seed | Epochs | Env steps | Wall (min) | Avg reward | Success rate |"
@@ -833,9 +926,28 @@ impl Report {
             }
         }
         if !self.unfinished.is_empty() {
-            let _ = writeln!(s, "\n## Not finished (not in the numbers above)\n");
-            for (id, how) in &self.unfinished {
-                let _ = writeln!(s, "- `{id}`: {how}");
+            let _ = writeln!(s, "\n{} Not finished (not in the numbers above)\n", l.h2());
+            if l.run_states {
+                for (id, how) in &self.unfinished {
+                    let _ = writeln!(s, "- `{id}`: {how}");
+                }
+            } else {
+                // Only what the finished runs imply, so the page depends on nothing but the
+                // committed files (a run in progress elsewhere does not change it).
+                for r in &self.settings {
+                    let done: Vec<u64> = r.seeds.iter().map(|x| x.seed).collect();
+                    let left: Vec<String> = self
+                        .plan
+                        .seeds
+                        .iter()
+                        .filter(|x| !done.contains(x))
+                        .map(u64::to_string)
+                        .collect();
+                    if !left.is_empty() {
+                        let word = if left.len() == 1 { "seed" } else { "seeds" };
+                        let _ = writeln!(s, "- {}: {word} {}", r.setting.label, left.join(", "));
+                    }
+                }
             }
         }
         s
@@ -858,6 +970,43 @@ impl Report {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The command that regenerates `docs/results/ablation.md` (also on the page).
+    const PAGE_COMMAND: &str = "photonav ablate collect docs/results/table2-200k \
+                                docs/results/table2-200k-clamp --page docs/results/ablation.md \
+                                --preface docs/results/ablation-preface.md";
+
+    #[test]
+    fn the_committed_ablation_page_is_what_collect_writes_from_the_committed_runs() {
+        let root = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."));
+        let dirs = ["docs/results/table2-200k", "docs/results/table2-200k-clamp"];
+        let reports: Vec<Report> = dirs
+            .iter()
+            .map(|d| collect(&root.join(d)).unwrap())
+            .collect();
+        // Every committed finished run counts (seed 0 of each unclamped setting is the
+        // pilot's; seeds 0–3 of the clamp grid's constrained row are history-200k's).
+        let finished: usize = reports
+            .iter()
+            .flat_map(|r| &r.settings)
+            .map(|s| s.seeds.len())
+            .sum();
+        assert!(finished >= 10, "{finished}");
+        let pairs: Vec<(&Path, &Report)> = dirs.iter().map(Path::new).zip(&reports).collect();
+        let preface =
+            std::fs::read_to_string(root.join("docs/results/ablation-preface.md")).unwrap();
+        let want = page_markdown(
+            &pairs,
+            Path::new("docs/results/ablation.md"),
+            PAGE_COMMAND,
+            &preface,
+        );
+        let have = std::fs::read_to_string(root.join("docs/results/ablation.md")).unwrap();
+        assert!(
+            have == want,
+            "docs/results/ablation.md is stale; regenerate it with `{PAGE_COMMAND}`"
+        );
+    }
 
     fn close(a: f64, b: f64) -> bool {
         (a - b).abs() < 1e-12

@@ -7,6 +7,7 @@ use lab::ablation::aggregate::{self, CSV_FILE, FIGURE_STEM, MD_FILE};
 use lab::ablation::local::{JobEvent, Outcome, execute};
 use lab::ablation::slurm::{MANIFEST_FILE, Resources, SCRIPT_FILE};
 use lab::ablation::{Job, LOG_FILE, prepare_all};
+use lab::runs::write_atomic;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -57,8 +58,16 @@ pub struct AblateArgs {
 pub enum AblateAction {
     /// Aggregate whatever has finished in an ablation folder (wherever it ran).
     Collect {
-        /// The ablation folder (holds plan.json).
-        out: PathBuf,
+        /// The ablation folders (each holds a plan.json); each gets its own report.
+        #[arg(required = true, num_args = 1..=16)]
+        out: Vec<PathBuf>,
+        /// Also write one page holding every folder's report as a section, e.g.
+        /// `docs/results/ablation.md` (it reads only the files that `git` keeps).
+        #[arg(long, value_name = "FILE.md")]
+        page: Option<PathBuf>,
+        /// Markdown placed under the page's title (hand-written context; with `--page`).
+        #[arg(long, value_name = "FILE.md", requires = "page")]
+        preface: Option<PathBuf>,
         /// Fresh episodes on which each finished run's final Actor is evaluated (kept in
         /// the run folder's final-eval.json, so a second collect does not rerun them).
         #[arg(long, default_value_t = 100, value_parser = clap::value_parser!(u64).range(1..=100_000))]
@@ -76,6 +85,8 @@ pub enum AblateAction {
 pub fn run(args: &AblateArgs) -> Result<()> {
     if let Some(AblateAction::Collect {
         out,
+        page,
+        preface,
         eval_episodes,
         eval_seed,
         no_eval,
@@ -85,7 +96,30 @@ pub fn run(args: &AblateArgs) -> Result<()> {
             episodes: *eval_episodes as usize,
             seed: *eval_seed,
         };
-        return collect(out, spec, !no_eval);
+        let mut reports = Vec::new();
+        for dir in out {
+            reports.push(collect(dir, spec, !no_eval)?);
+        }
+        if let Some(page) = page {
+            let text = match preface {
+                Some(p) => limits::read_to_string(p)
+                    .with_context(|| format!("cannot read the preface {}", p.display()))?,
+                None => String::new(),
+            };
+            let command = std::iter::once("photonav ablate collect".to_string())
+                .chain(out.iter().map(|d| d.display().to_string()))
+                .chain([format!("--page {}", page.display())])
+                .chain(preface.iter().map(|p| format!("--preface {}", p.display())))
+                .collect::<Vec<_>>()
+                .join(" ");
+            let pairs: Vec<_> = out.iter().map(PathBuf::as_path).zip(&reports).collect();
+            write_atomic(
+                page,
+                aggregate::page_markdown(&pairs, page, &command, &text).as_bytes(),
+            )?;
+            eprintln!("wrote {}", page.display());
+        }
+        return Ok(());
     }
     let (Some(grid_path), Some(out)) = (&args.grid, &args.out) else {
         bail!(
@@ -215,7 +249,11 @@ fn emit_slurm(dir: &Path, out: &Path, jobs: &[Job], res: &Resources) -> Result<(
     Ok(())
 }
 
-fn collect(out: &Path, spec: aggregate::FinalEvalSpec, evaluate: bool) -> Result<()> {
+fn collect(
+    out: &Path,
+    spec: aggregate::FinalEvalSpec,
+    evaluate: bool,
+) -> Result<aggregate::Report> {
     let report = aggregate::collect_evaluating(out, spec, evaluate, &|id| {
         eprintln!("final evaluation of {id} ({} episodes)", spec.episodes)
     })?;
@@ -228,5 +266,5 @@ fn collect(out: &Path, spec: aggregate::FinalEvalSpec, evaluate: bool) -> Result
         out.join(CSV_FILE).display(),
         out.join(FIGURE_STEM).display()
     );
-    Ok(())
+    Ok(report)
 }
