@@ -88,6 +88,10 @@ pub struct TrainSummary {
     pub best_success_rate: f64,
     /// Stopped before `total_steps` (Ctrl-C): `resume` continues it.
     pub interrupted: bool,
+    /// Where it trained (the last stretch, if resumed): CPU, cores and SIMD level. The same
+    /// seed repeats its numbers only on the same SIMD level. Absent in older summaries.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub machine: Option<String>,
 }
 
 /// What a training run left behind.
@@ -191,7 +195,9 @@ pub fn train(
     }
     // Every epoch's save already committed the weights; steps after the last epoch (an
     // interrupt) are not saved, since a checkpoint must match a metrics row.
-    let summary = summarise(&cfg, &rows, trainer.wall_s(), !trainer.finished());
+    let mut summary = summarise(&cfg, &rows, trainer.wall_s(), !trainer.finished());
+    let m = crate::bench::machine();
+    summary.machine = Some(format!("{} ({} cores, {})", m.cpu, m.cores, m.simd));
     write_atomic(
         &dir.join(SUMMARY_FILE),
         crate::to_sorted_json_pretty(&summary)?.as_bytes(),
@@ -310,6 +316,7 @@ pub fn summarise(
         avg_reward_std: rw_std,
         best_success_rate: rows.iter().map(|r| r.success_rate).fold(0.0, f64::max),
         interrupted,
+        machine: None,
     }
 }
 

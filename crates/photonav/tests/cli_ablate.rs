@@ -131,7 +131,15 @@ fn runs_in_parallel_skips_finished_resumes_started() {
         assert!(cfg.contains(&format!("seed = {seed}\n")), "{r}: {cfg}");
         assert!(cfg.contains("total_steps = 300\n"));
         assert_eq!(read(&d.join("metrics.csv")).lines().count(), 4, "{r}");
-        assert!(read(&d.join("summary.json")).contains("\"interrupted\": false"));
+        let summary = read(&d.join("summary.json"));
+        assert!(summary.contains("\"interrupted\": false"));
+        // It names the box: the same seed repeats its bits only on the same SIMD level.
+        assert!(
+            ["avx512", "avx2", "sse2", "neon", "scalar"]
+                .iter()
+                .any(|l| summary.contains(&format!(" cores, {l})\""))),
+            "{summary}"
+        );
         assert!(read(&d.join("train.log")).contains("=== photonav ablate:"));
     }
     assert!(read(&out.join("h8-T2/seed-0/config.toml")).contains("snn_steps = 2\n"));
