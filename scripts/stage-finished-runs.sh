@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Stages for git what `photonav ablate collect` reads of each finished run in the ablation
+# Stages for git (past the folders' .gitignore) what `photonav ablate collect` reads of each finished run in the ablation
 # folders given (config.toml, metrics.csv, summary.json, final-eval.json), plus each
 # folder's plan.json, .gitignore and reports. Unfinished runs stay out: a later sitting
 # starts them again (their checkpoints are not kept).
@@ -16,7 +16,7 @@ for out in "$@"; do
     grep -q '"interrupted": false' "$run/summary.json" 2>/dev/null || continue
     files=("$run/config.toml" "$run/metrics.csv" "$run/summary.json")
     [ -f "$run/final-eval.json" ] && files+=("$run/final-eval.json")
-    git add "${files[@]}"
+    git add -f "${files[@]}"
     n=$((n + 1))
   done
   echo "$out: $n finished runs staged"
