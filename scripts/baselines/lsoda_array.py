@@ -7,7 +7,7 @@ each driven from its resting state by 100 samples of 5 ns, one 100 ps rectangula
 sample of peak k*u photons, u in [0, 2) from the same SplitMix64 hash as
 `dfbsa::array::standard_workload`. Each pulse and each gap is one solve_ivp(method="LSODA")
 call (the drive's edges are never crossed), with photonav's own tolerances by default
-(rtol 5e-4, atol 1e20 m^-3 on the carriers and 1 photon on S). Spikes are counted on the
+(rtol 1e-4, atol 1e20 m^-3 on the carriers and 1 photon on S). Spikes are counted on the
 solver's steps as photonav counts them: S - S_ext rising through 1e6 photons, ending below
 half of that.
 
@@ -104,10 +104,10 @@ def main():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--channels", type=int, default=8, help="lasers to run (default 8 of the workload's 128)")
     p.add_argument("--samples", type=int, default=100, help="samples per laser (default 100)")
-    p.add_argument("--k", type=float, default=8784.668, help="photons per unit input (photonav's calibrated k)")
+    p.add_argument("--k", type=float, default=8784.180, help="photons per unit input (photonav's calibrated k)")
     p.add_argument("--period", type=float, default=5e-9, help="sample period, s")
     p.add_argument("--width", type=float, default=100e-12, help="pulse width, s")
-    p.add_argument("--rtol", type=float, default=5e-4, help="LSODA rtol (photonav's default)")
+    p.add_argument("--rtol", type=float, default=1e-4, help="LSODA rtol (photonav's default)")
     p.add_argument("--procs", type=int, default=os.cpu_count(), help="parallel processes")
     a = p.parse_args()
     if not (1 <= a.channels <= 128 and 1 <= a.samples <= 100_000 and a.procs >= 1):

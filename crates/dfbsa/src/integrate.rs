@@ -7,14 +7,21 @@
 //! peaks, where classical RK4 needs h ≲ 0.1 ps) and maps non-negative states to
 //! non-negative states, so N₁, N₂, S ≥ 0 by construction.
 //!
-//! Per step: freeze (a, b) at the start, take a half step to the midpoint, re-freeze there
-//! and take the full step from the start (second order: the midpoint rule on ∫a dt). The
-//! first-order step with start coefficients comes almost free and their difference is the
-//! error estimate; the step grows or shrinks to keep it within tolerance (small steps on
-//! spike flanks, up to [`Tolerances::h_max`] in quiet stretches). Steps end exactly on
-//! the drive's discontinuities (pulse edges). The half and full start-coefficient steps
-//! share one e^{ah/2} − 1 per component, so a step costs six `exp_m1`, not eighteen
-//! exponentials.
+//! Per step: exponential time differencing of third order (Cox & Matthews' ETD3RK, J.
+//! Comput. Phys. 176, 2002) with L = a frozen at the start, per component: the rest of the
+//! right-hand side, N = (a − L)·x + b, is sampled at the start, at a first-order midpoint
+//! (the exact solution with start coefficients over h/2) and at an end stage, and combined
+//! with φ₁, φ₂, φ₃ of L·h ([`phis`]). The second-order ETD2 from the same stages is the
+//! embedded estimate: their difference is the error the step size keeps within tolerance
+//! (small steps on spike flanks, up to [`Tolerances::h_max`] in quiet stretches). Steps end
+//! exactly on the drive's discontinuities (pulse edges). The midpoint and full steps share
+//! one e^{ah/2} − 1 per component, so a step costs three `exp_m1` and three divisions.
+//! The third-order combination is not sign-preserving: a step with a negative component
+//! is rejected (see [`etd3_margin`]), so the accepted states stay physical.
+//!
+//! Against the second-order midpoint rule it replaced (same `exp_m1`, error estimate from a
+//! first-order step), the standard 128-laser workload takes 130 steps per sample instead of
+//! 331, with the same spike matrix (`examples/laser_profile.rs`, `examples/laser_accuracy.rs`).
 //!
 //! With [`Tolerances::quiet`] set (the default), a stretch without injection that starts
 //! close to the resting state is crossed in one analytic step of the linearised equations
@@ -26,7 +33,7 @@
 
 use crate::drive::Drive;
 use crate::error::{Error, Result};
-use crate::model::{Coeffs, State, Yamada};
+use crate::model::{CoeffConsts, Coeffs, State, Yamada};
 use crate::noise::Langevin;
 use crate::quiet::{Linear, QuietSkip};
 
@@ -48,13 +55,15 @@ pub struct Tolerances {
 
 impl Default for Tolerances {
     /// Tight enough for 1 % agreement with the fine RK4 reference on spike time, peak and
-    /// width (see the tests), loose enough for ~10⁴ channel-samples/s.
+    /// width (see the tests; 0.07 % on the standard workload) and 2·10⁻⁴ on the
+    /// self-pulsation frequency at 90 mA; rtol 5·10⁻⁴ would take 30 % fewer steps but put
+    /// that frequency 8·10⁻⁴ off.
     fn default() -> Self {
         Tolerances {
-            rtol: 5e-4,
+            rtol: 1e-4,
             atol_n: 1e20,
             atol_s: 1.0,
-            h_max: 50e-12,
+            h_max: 200e-12,
             quiet: Some(QuietSkip::default()),
         }
     }
@@ -100,8 +109,9 @@ impl StepInfo {
         }
     }
 
-    /// The state at `t` in [t0, t], from the step's frozen midpoint coefficients (exact
-    /// at both ends up to the step's error).
+    /// The state at `t` in [t0, t], from the step's midpoint-stage coefficients frozen over
+    /// it (second order: at the step's end it differs from [`StepInfo::y`] by about the
+    /// step's error estimate).
     pub fn at(&self, t: f64) -> State {
         let h = (t - self.t0).clamp(0.0, self.t - self.t0);
         exp_update(&self.y0, &self.coeffs, h)
@@ -111,7 +121,7 @@ impl StepInfo {
 /// φ₁(z) = (e^z − 1)/z from e = e^z − 1 and `inv_z` = 1/z, with its limit 1 + z/2 near
 /// z = 0. (1/z, not e/z: [`crate::lanes`] computes the division beside e^z − 1, not after it,
 /// and takes the same operations.)
-#[inline]
+#[inline(always)]
 fn phi1(e: f64, z: f64, inv_z: f64) -> f64 {
     if z.abs() < 1e-8 {
         1.0 + 0.5 * z
@@ -120,29 +130,136 @@ fn phi1(e: f64, z: f64, inv_z: f64) -> f64 {
     }
 }
 
-/// The start-coefficient steps over h/2 and h from one e^{ah/2} − 1 per component:
-/// e^{ah} − 1 = (e^{ah/2} − 1)(e^{ah/2} + 1), so φ₁(ah) = φ₁(ah/2)·(e^{ah/2} + 1)/2.
-#[inline]
-fn exp_half_and_full(y: &State, c: &Coeffs, h: f64) -> (State, State) {
-    let f = |x: f64, a: f64, b: f64| {
-        let z = 0.5 * a * h;
-        let e = z.exp_m1();
-        let p = phi1(e, z, 1.0 / z);
-        let p2 = p * (e + 2.0) * 0.5;
-        let e2 = e * (e + 2.0);
-        (x + x * e + b * 0.5 * h * p, x + x * e2 + b * h * p2)
-    };
-    let (n1h, n1) = f(y.n1, c.a[0], c.b[0]);
-    let (n2h, n2) = f(y.n2, c.a[1], c.b[1]);
-    let (sh, s) = f(y.s, c.a[2], c.b[2]);
-    (
-        State {
-            n1: n1h,
-            n2: n2h,
-            s: sh,
+/// φ₁(z), φ₂(z), φ₃(z) (φ_k(z) = Σ_j z^j/(j+k)!) from e = e^z − 1 and `inv_z` = 1/z: the
+/// recurrences φ_{k+1} = (φ_k − 1/k!)/z, which cancel for small |z|, where the series of
+/// φ₃ to z⁹ (truncation below 10⁻¹⁶ at |z| = 1/4) and the upward recurrences φ_k = 1/k! +
+/// z·φ_{k+1} take over. Both are computed and one is picked, so that a loop of it
+/// vectorises ([`crate::lanes`]).
+#[inline(always)]
+pub(crate) fn phis(e: f64, z: f64, inv_z: f64) -> (f64, f64, f64) {
+    // 1/(j+3)! for j = 9 down to 0.
+    const C: [f64; 10] = [
+        1.0 / 479_001_600.0,
+        1.0 / 39_916_800.0,
+        1.0 / 3_628_800.0,
+        1.0 / 362_880.0,
+        1.0 / 40_320.0,
+        1.0 / 5040.0,
+        1.0 / 720.0,
+        1.0 / 120.0,
+        1.0 / 24.0,
+        1.0 / 6.0,
+    ];
+    let mut p3s = C[0];
+    for c in &C[1..] {
+        p3s = p3s * z + c;
+    }
+    let p2s = 0.5 + z * p3s;
+    let p1s = 1.0 + z * p2s;
+    let p1r = e * inv_z;
+    let p2r = (p1r - 1.0) * inv_z;
+    let p3r = (p2r - 0.5) * inv_z;
+    if z.abs() < 0.25 {
+        (p1s, p2s, p3s)
+    } else {
+        (p1r, p2r, p3r)
+    }
+}
+
+/// One step of the scheme (see the module docs) from state `y` over `h`, with S_ext `s_ext`
+/// at the step's start, midpoint and end, and `exp_m1` for e^z − 1 (the library's on one
+/// laser, [`crate::expm1`]'s on lanes).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Etd3 {
+    /// The third-order result.
+    pub high: [f64; 3],
+    /// The embedded second-order result (error estimate only).
+    pub low: [f64; 3],
+    /// The coefficients at the midpoint stage, for [`StepInfo::at`].
+    pub mid: Coeffs,
+}
+
+/// [`Etd3`] of `y` over `h` with the model's constants `k`. One `exp_m1` and one division
+/// per component; three coefficient evaluations. Every operation is spelled out, so that
+/// lanes and one laser run the same ones ([`crate::lanes`]).
+#[inline(always)]
+pub(crate) fn etd3(
+    k: &CoeffConsts,
+    y: [f64; 3],
+    h: f64,
+    s_ext: [f64; 3],
+    exp_m1: impl Fn(f64) -> f64,
+) -> Etd3 {
+    let c0 = k.coeffs(y, s_ext[0]);
+    // Stage a: the first-order step to the midpoint, L = a₀ (from one e^{ah/2} − 1, whose
+    // square-plus-twice gives e^{ah} − 1 for the full step).
+    let mut xa = [0.0; 3];
+    let mut e = [0.0; 3];
+    let mut inv_z = [0.0; 3];
+    for i in 0..3 {
+        let zh = 0.5 * c0.a[i] * h;
+        // 1/z before e^z − 1 (not e/z after it): the division then runs beside the series
+        // instead of after it, on the step's chain of dependent operations.
+        let inv_zh = 1.0 / zh;
+        let eh = exp_m1(zh);
+        e[i] = eh * (eh + 2.0);
+        inv_z[i] = 0.5 * inv_zh;
+        xa[i] = y[i] + y[i] * eh + c0.b[i] * 0.5 * h * phi1(eh, zh, inv_zh);
+    }
+    let ca = k.coeffs(xa, s_ext[1]);
+    // Stage b at the end, from the remainders N = (a − L)·x + b of the start and stage a.
+    let mut na = [0.0; 3];
+    let mut ph = [(0.0, 0.0, 0.0); 3];
+    let mut xb = [0.0; 3];
+    for i in 0..3 {
+        na[i] = (ca.a[i] - c0.a[i]) * xa[i] + ca.b[i];
+        ph[i] = phis(e[i], c0.a[i] * h, inv_z[i]);
+        // Its combination 2N_a − N₀ can overshoot below zero; the stage is only a sample
+        // point, so it is clamped to the physical range.
+        xb[i] = (y[i] + y[i] * e[i] + h * ph[i].0 * (2.0 * na[i] - c0.b[i])).max(0.0);
+    }
+    let cb = k.coeffs(xb, s_ext[2]);
+    let mut high = [0.0; 3];
+    let mut low = [0.0; 3];
+    for i in 0..3 {
+        let n0 = c0.b[i];
+        let nb = (cb.a[i] - c0.a[i]) * xb[i] + cb.b[i];
+        let (p1, p2, p3) = ph[i];
+        let free = y[i] + y[i] * e[i];
+        // Cox & Matthews' ETD3RK, and ETD2 from the same stages.
+        high[i] = free
+            + h * (p1 * n0
+                + p2 * (4.0 * na[i] - 3.0 * n0 - nb)
+                + p3 * (4.0 * n0 - 8.0 * na[i] + 4.0 * nb));
+        low[i] = free + h * (p1 * n0 + p2 * (nb - n0));
+    }
+    Etd3 { high, low, mid: ca }
+}
+
+/// The error margin of an [`Etd3`] step ([`error_margin`]), 0 when the result has a
+/// negative (or NaN) component: unlike the first-order steps, the third-order combination
+/// can leave the physical range, and such a step is rejected.
+#[inline(always)]
+pub(crate) fn etd3_margin(tol: &Tolerances, y: [f64; 3], st: &Etd3) -> f64 {
+    let [n1, n2, s] = y;
+    let [h1, h2, hs] = st.high;
+    let [l1, l2, ls] = st.low;
+    let margin = error_margin(
+        tol,
+        &State { n1, n2, s },
+        &State {
+            n1: h1,
+            n2: h2,
+            s: hs,
         },
-        State { n1, n2, s },
-    )
+        &State {
+            n1: l1,
+            n2: l2,
+            s: ls,
+        },
+    );
+    let physical = (h1 >= 0.0) & (h2 >= 0.0) & (hs >= 0.0);
+    if physical { margin } else { 0.0 }
 }
 
 #[inline]
@@ -223,6 +340,7 @@ impl Integrator {
         if quiet.is_some() && !matches!(&self.linear, Some((m, _)) if m == model) {
             self.linear = Some((*model, Linear::new(model)));
         }
+        let consts = model.coeff_consts();
         let mut t = t0;
         // The drive is looked up once per piece (between two breaks), not at every step.
         let mut brk = drive.next_break(t);
@@ -267,13 +385,17 @@ impl Integrator {
             }
             // Inside a segment the drive is smooth; sample it strictly inside so edges
             // belong to the segment being integrated.
-            let s0 = piece.s_ext(drive, t);
-            let c0 = model.coeffs(y, s0);
-            let (half, low) = exp_half_and_full(y, &c0, h);
-            let sm = piece.s_ext(drive, t + 0.5 * h);
-            let cm = model.coeffs(&half, sm);
-            let high = exp_update(y, &cm, h);
-            let margin = error_margin(&self.tol, y, &high, &low);
+            let s_ext = [
+                piece.s_ext(drive, t),
+                piece.s_ext(drive, t + 0.5 * h),
+                piece.s_ext(drive, t + h * (1.0 - 1e-9)),
+            ];
+            let yv = [y.n1, y.n2, y.s];
+            let st = etd3(&consts, yv, h, s_ext, f64::exp_m1);
+            let margin = etd3_margin(&self.tol, yv, &st);
+            let [n1, n2, s] = st.high;
+            let high = State { n1, n2, s };
+            let cm = st.mid;
             if rejects(margin) {
                 self.stats.rejected += 1;
                 self.h = h * shrink(margin);
@@ -346,8 +468,10 @@ pub(crate) fn rejects(margin: f64) -> bool {
     margin < 1.0 || margin.is_nan()
 }
 
-/// The step-size factor after a rejected step: 0.9·√margin (the error estimate is O(h²):
-/// it measures the first-order step), at least 0.2; 0.1 for an infinite or NaN error.
+/// The step-size factor after a rejected step: 0.9·√margin, at least 0.2; 0.1 for an
+/// infinite or NaN error. (The estimate is O(h³), so ∛margin would be the textbook factor;
+/// the square root, which vectorises where the cube root is a library call, takes 4 % more
+/// attempts on the standard workload.)
 #[inline(always)]
 pub(crate) fn shrink(margin: f64) -> f64 {
     if margin > 0.0 {

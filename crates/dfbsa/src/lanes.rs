@@ -4,8 +4,8 @@
 //! [`LANES`] of them side by side: each lane keeps its own time, step size, drive piece,
 //! segment and noise stream and takes exactly the steps [`crate::integrate::Integrator`]
 //! would take for it alone (same step-size control, quiet skips, rejections and noise
-//! draws), but the arithmetic of an attempted step (the coefficients, the six `e^z − 1`, the
-//! error norm) is done for all lanes in one loop that the compiler vectorises (AVX-512 or
+//! draws), but the arithmetic of an attempted step (the three stages' coefficients, the three
+//! `e^z − 1`, the error norm) is done for all lanes in one loop that the compiler vectorises (AVX-512 or
 //! AVX2, picked at run time). So is the bookkeeping of ordinary steps (accept or reject,
 //! the next step size, the detector, the quiet test: `complete_all`); the driver's scalar
 //! code only sees a lane at a pulse edge, a segment end, a quiet stretch, a spike's end or
@@ -21,7 +21,7 @@ use crate::detect::{OnlineDetector, Spike};
 use crate::drive::{Drive, Piece, PulseShape};
 use crate::error::{Error, Result};
 use crate::expm1::exp_m1;
-use crate::integrate::{Stats, StepInfo, Tolerances, error_margin, grow, rejects, shrink};
+use crate::integrate::{Stats, StepInfo, Tolerances, etd3, etd3_margin, grow, rejects, shrink};
 use crate::model::{CoeffConsts, Coeffs, State, Yamada};
 use crate::noise::Langevin;
 use crate::quiet::Linear;
@@ -376,6 +376,7 @@ impl<'a, D: Drive + ?Sized> Lane<'a, D> {
         b.h[l] = h;
         b.s0[l] = self.piece.s_ext(drive, self.t);
         b.sm[l] = self.piece.s_ext(drive, self.t + 0.5 * h);
+        b.se[l] = self.piece.s_ext(drive, self.t + h * (1.0 - 1e-9));
         if b.loaded[l] != Some((self.index, self.seg)) {
             b.set_consts(l, &self.consts);
             b.loaded[l] = Some((self.index, self.seg));
@@ -550,8 +551,10 @@ struct Batch {
     n2: Lanes,
     s: Lanes,
     h: Lanes,
+    /// S_ext at the step's start, midpoint and end (just inside it).
     s0: Lanes,
     sm: Lanes,
+    se: Lanes,
     inv_tau_s: Lanes,
     inv_tau_ph: Lanes,
     c1: Lanes,
@@ -647,6 +650,7 @@ impl Batch {
         self.h[l] = 0.0;
         self.s0[l] = 0.0;
         self.sm[l] = 0.0;
+        self.se[l] = 0.0;
         self.set_consts(l, &CoeffConsts::default());
         self.loaded[l] = None;
         self.fast[l] = 0;
@@ -821,8 +825,10 @@ fn complete_all(b: &mut Batch) -> u64 {
     b.hits = select_u(pre, b.hits, bit(hits));
     let s0 = piece_s_ext(b, &t1);
     let sm = piece_s_ext(b, &add(t1, scale(h_next, 0.5)));
+    let se = piece_s_ext(b, &add(t1, scale(h_next, 1.0 - 1e-9)));
     b.s0 = select(pre, b.s0, s0);
     b.sm = select(pre, b.sm, sm);
+    b.se = select(pre, b.se, se);
     b.accepted = bit(acc);
     b.emitted = bit(emitted);
     b.t0 = t;
@@ -837,98 +843,39 @@ fn complete_all(b: &mut Batch) -> u64 {
     b.event.iter().fold(0, |a, &e| a | e)
 }
 
-/// φ₁(z) = (e^z − 1)/z from e = e^z − 1 and `inv_z` = 1/z (as in [`crate::integrate`]).
-#[inline(always)]
-fn phi1(e: f64, z: f64, inv_z: f64) -> f64 {
-    if z.abs() < 1e-8 {
-        1.0 + 0.5 * z
-    } else {
-        e * inv_z
-    }
-}
-
-/// The step of [`crate::integrate`] for every lane: start coefficients, the half and full
-/// first-order steps, midpoint coefficients, the second-order step and the error norm, in
-/// the same operations and order as there.
+/// The step of [`crate::integrate`] for every lane ([`etd3`] and [`etd3_margin`], the same
+/// operations as on one laser) and its step-size factors.
 #[inline(always)]
 fn step_all<const COMPLETE: bool>(b: &mut Batch, tol: &Tolerances) -> u64 {
     for l in 0..LANES {
-        let (n1, n2, s, h) = (b.n1[l], b.n2[l], b.s[l], b.h[l]);
-        let (its, c1v, c2v) = (b.inv_tau_s[l], b.c1v[l], b.c2v[l]);
-        // Yamada::coeffs at the start.
-        let a0 = [
-            -its - c1v * s,
-            -its - c2v * s,
-            b.c1[l] * (n1 - b.ng1[l]) + b.c2[l] * (n2 - b.ng2[l]) - b.inv_tau_ph[l],
-        ];
-        let b0 = [
-            b.pump[l] + c1v * b.ng1[l] * s,
-            c2v * b.ng2[l] * s,
-            b.s0[l] * b.inv_tau_ph[l] + b.sp[l] * n1,
-        ];
-        // Half and full steps with the start coefficients from one e^{ah/2} − 1 each.
-        let y = [n1, n2, s];
-        let mut half = [0.0; 3];
-        let mut low = [0.0; 3];
-        for i in 0..3 {
-            let z = 0.5 * a0[i] * h;
-            // 1/z before e^z − 1 (not e/z after it): the division then runs beside the series
-            // instead of after it, on the step's chain of dependent operations.
-            let inv_z = 1.0 / z;
-            let e = exp_m1(z);
-            let p = phi1(e, z, inv_z);
-            let p2 = p * (e + 2.0) * 0.5;
-            let e2 = e * (e + 2.0);
-            half[i] = y[i] + y[i] * e + b0[i] * 0.5 * h * p;
-            low[i] = y[i] + y[i] * e2 + b0[i] * h * p2;
-        }
-        // Yamada::coeffs at the midpoint.
-        let (hn1, hn2, hs) = (half[0], half[1], half[2]);
-        let am = [
-            -its - c1v * hs,
-            -its - c2v * hs,
-            b.c1[l] * (hn1 - b.ng1[l]) + b.c2[l] * (hn2 - b.ng2[l]) - b.inv_tau_ph[l],
-        ];
-        let bm = [
-            b.pump[l] + c1v * b.ng1[l] * hs,
-            c2v * b.ng2[l] * hs,
-            b.sm[l] * b.inv_tau_ph[l] + b.sp[l] * hn1,
-        ];
-        let mut high = [0.0; 3];
-        for i in 0..3 {
-            let z = am[i] * h;
-            let inv_z = 1.0 / z;
-            let e = exp_m1(z);
-            high[i] = y[i] + y[i] * e + bm[i] * h * phi1(e, z, inv_z);
-        }
-        // The error margin and step-size factors of crate::integrate.
-        let margin = error_margin(
-            tol,
-            &State { n1, n2, s },
-            &State {
-                n1: high[0],
-                n2: high[1],
-                s: high[2],
-            },
-            &State {
-                n1: low[0],
-                n2: low[1],
-                s: low[2],
-            },
-        );
+        let y = [b.n1[l], b.n2[l], b.s[l]];
+        let k = CoeffConsts {
+            inv_tau_s: b.inv_tau_s[l],
+            inv_tau_ph: b.inv_tau_ph[l],
+            c1: b.c1[l],
+            c2: b.c2[l],
+            c1v: b.c1v[l],
+            c2v: b.c2v[l],
+            ng1: b.ng1[l],
+            ng2: b.ng2[l],
+            pump: b.pump[l],
+            sp: b.sp[l],
+        };
+        let st = etd3(&k, y, b.h[l], [b.s0[l], b.sm[l], b.se[l]], exp_m1);
+        let margin = etd3_margin(tol, y, &st);
         b.margin[l] = margin;
         b.shrink[l] = shrink(margin);
         b.grow[l] = grow(margin);
         for i in 0..3 {
-            b.am[i][l] = am[i];
-            b.bm[i][l] = bm[i];
+            b.am[i][l] = st.mid.a[i];
+            b.bm[i][l] = st.mid.b[i];
         }
-        b.hi_n1[l] = high[0];
-        b.hi_n2[l] = high[1];
-        b.hi_s[l] = high[2];
-        b.y0_n1[l] = n1;
-        b.y0_n2[l] = n2;
-        b.y0_s[l] = s;
+        b.hi_n1[l] = st.high[0];
+        b.hi_n2[l] = st.high[1];
+        b.hi_s[l] = st.high[2];
+        b.y0_n1[l] = y[0];
+        b.y0_n2[l] = y[1];
+        b.y0_s[l] = y[2];
     }
     if COMPLETE { complete_all(b) } else { 0 }
 }

@@ -58,6 +58,26 @@ pub(crate) struct CoeffConsts {
     pub sp: f64,
 }
 
+impl CoeffConsts {
+    /// [`Yamada::coeffs`] at `y` = (N₁, N₂, S), in the same operations.
+    #[inline(always)]
+    pub(crate) fn coeffs(&self, y: [f64; 3], s_ext: f64) -> Coeffs {
+        let [n1, n2, s] = y;
+        Coeffs {
+            a: [
+                -self.inv_tau_s - self.c1v * s,
+                -self.inv_tau_s - self.c2v * s,
+                self.c1 * (n1 - self.ng1) + self.c2 * (n2 - self.ng2) - self.inv_tau_ph,
+            ],
+            b: [
+                self.pump + self.c1v * self.ng1 * s,
+                self.c2v * self.ng2 * s,
+                s_ext * self.inv_tau_ph + self.sp * n1,
+            ],
+        }
+    }
+}
+
 /// One laser at one bias: Table 1 folded into the handful of constants the equations use.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Yamada {

@@ -52,9 +52,11 @@ fn noiseless_chained_samples_match_the_reference() {
         };
         let fast = run(Tolerances::default());
         let slow = run(reference());
-        // At 5 ns a spiking sample is still recovering when the next pulse comes; the
-        // others are crossed.
-        assert!(fast.stats.skipped >= 10, "{:?}", fast.stats);
+        // At 5 ns a spiking sample is still recovering when the next pulse comes; of the
+        // others, those that reach rest with two steps to spare before it are crossed (9 of
+        // the 22 silent samples at 5 ns: the third-order scheme's steps in a quiet tail are
+        // up to 200 ps long).
+        assert!(fast.stats.skipped >= 8, "{:?}", fast.stats);
         assert!(
             fast.stats.steps < slow.stats.steps,
             "{:?} vs {:?}",

@@ -154,13 +154,17 @@ fn self_pulsation_frequencies() {
 
 #[test]
 fn self_pulsation_frequency_ignores_a_spike_cut_off_by_the_end_of_the_run() {
-    // At 90 mA and rtol 3.5e-4 the 40 ns free run ends while a spike is still rising (the
-    // detector reports it with the run's end as its time); counted, it moved the figure by
-    // 6e-4 of itself. Converged (rtol 1e-6, and RK4 at 0.01 ps: 5.44318 GHz) it is 5.44316 GHz.
+    // The 40 ns free run at 90 mA ends, at some tolerances, while a spike is still rising
+    // (the detector reports it with the run's end as its time); counted, it shortens the
+    // last interval by up to a period, which moves the figure by up to 1/136 and by 6e-4 in
+    // the case that found it. RK4 at 0.01 ps gives 5.44318 GHz. Over a scan of tolerances
+    // around the default (some of which end inside a spike), every figure stays within the
+    // integration error of the default, 2e-4, and the converged one within 1e-5.
     let n = Neuron::new(&DeviceParams::default(), Bias::MilliAmps(90.0)).unwrap();
-    let at = |rtol: f64| {
+    let at = |rtol: f64, h_max: f64| {
         n.with_tolerances(Tolerances {
             rtol,
+            h_max,
             ..Tolerances::default()
         })
         .self_pulsation_frequency()
@@ -168,14 +172,14 @@ fn self_pulsation_frequency_ignores_a_spike_cut_off_by_the_end_of_the_run() {
         .unwrap()
             / 1e9
     };
-    let converged = at(1e-6);
-    assert!((converged - 5.44316).abs() < 2e-5, "{converged} GHz");
-    for rtol in [5e-4, 3.5e-4, 3e-4] {
-        let f = at(rtol);
-        assert!(
-            rel(f, converged) < 1e-4,
-            "rtol {rtol}: {f} GHz vs {converged}"
-        );
+    let rk4 = 5.44318;
+    let converged = at(1e-8, 1e-12);
+    assert!(rel(converged, rk4) < 1e-5, "{converged} GHz");
+    let h_max = Tolerances::default().h_max;
+    for i in 0..16 {
+        let rtol = 5e-5 * (1.0 + i as f64 / 15.0);
+        let f = at(rtol, h_max);
+        assert!(rel(f, rk4) < 2e-4, "rtol {rtol}: {f} GHz vs {rk4}");
     }
 }
 
