@@ -104,7 +104,7 @@ def main():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--channels", type=int, default=8, help="lasers to run (default 8 of the workload's 128)")
     p.add_argument("--samples", type=int, default=100, help="samples per laser (default 100)")
-    p.add_argument("--k", type=float, default=8784.180, help="photons per unit input (photonav's calibrated k)")
+    p.add_argument("--k", type=float, default=8783.691, help="photons per unit input (photonav's calibrated k)")
     p.add_argument("--period", type=float, default=5e-9, help="sample period, s")
     p.add_argument("--width", type=float, default=100e-12, help="pulse width, s")
     p.add_argument("--rtol", type=float, default=1e-4, help="LSODA rtol (photonav's default)")

@@ -7,21 +7,22 @@
 //! peaks, where classical RK4 needs h ≲ 0.1 ps) and maps non-negative states to
 //! non-negative states, so N₁, N₂, S ≥ 0 by construction.
 //!
-//! Per step: exponential time differencing of third order (Cox & Matthews' ETD3RK, J.
-//! Comput. Phys. 176, 2002) with L = a frozen at the start, per component: the rest of the
-//! right-hand side, N = (a − L)·x + b, is sampled at the start, at a first-order midpoint
-//! (the exact solution with start coefficients over h/2) and at an end stage, and combined
-//! with φ₁, φ₂, φ₃ of L·h ([`phis`]). The second-order ETD2 from the same stages is the
-//! embedded estimate: their difference is the error the step size keeps within tolerance
-//! (small steps on spike flanks, up to [`Tolerances::h_max`] in quiet stretches). Steps end
-//! exactly on the drive's discontinuities (pulse edges). The midpoint and full steps share
-//! one e^{ah/2} − 1 per component, so a step costs three `exp_m1` and three divisions.
-//! The third-order combination is not sign-preserving: a step with a negative component
-//! is rejected (see [`etd3_margin`]), so the accepted states stay physical.
+//! Per step: exponential time differencing of fourth order (Cox and Matthews' ETDRK4, J.
+//! Comput. Phys. 176, 430–455, 2002) with L = a frozen at the start, per component: the rest
+//! of the right-hand side, N = (a − L)·x + b, is sampled at the start, at two midpoint
+//! stages and at an end stage, and combined with φ₁, φ₂, φ₃ of L·h ([`phis`]). Their
+//! ETD3RK, with the end stage in place of its own, is the embedded third-order estimate:
+//! the difference of the two is the error the step size keeps within tolerance (small
+//! steps on spike flanks, up to [`Tolerances::h_max`] in quiet stretches). Steps end
+//! exactly on the drive's discontinuities (pulse edges). All stages share one e^{ah/2} − 1
+//! per component, so a step costs three `exp_m1` and three divisions. The fourth-order
+//! combination is not sign-preserving: a step with a negative component is rejected (see
+//! [`step_margin`]), so the accepted states stay physical.
 //!
 //! Against the second-order midpoint rule it replaced (same `exp_m1`, error estimate from a
-//! first-order step), the standard 128-laser workload takes 130 steps per sample instead of
-//! 331, with the same spike matrix (`examples/laser_profile.rs`, `examples/laser_accuracy.rs`).
+//! first-order step), the standard 128-laser workload takes 76 steps per sample instead of
+//! 331, with the same spike matrix (`examples/laser_profile.rs`, `examples/laser_accuracy.rs`;
+//! `docs/results/coinfer.md` has the numbers, and those of the third-order step tried first).
 //!
 //! With [`Tolerances::quiet`] set (the default), a stretch without injection that starts
 //! close to the resting state is crossed in one analytic step of the linearised equations
@@ -55,12 +56,11 @@ pub struct Tolerances {
 
 impl Default for Tolerances {
     /// Tight enough for 1 % agreement with the fine RK4 reference on spike time, peak and
-    /// width (see the tests; 0.07 % on the standard workload) and 2·10⁻⁴ on the
-    /// self-pulsation frequency at 90 mA; rtol 5·10⁻⁴ would take 30 % fewer steps but put
-    /// that frequency 8·10⁻⁴ off.
+    /// width (see the tests; 0.5 % on the standard workload), and 2·10⁻⁵ on the
+    /// self-pulsation frequency at 90 mA.
     fn default() -> Self {
         Tolerances {
-            rtol: 1e-4,
+            rtol: 2e-4,
             atol_n: 1e20,
             atol_s: 1.0,
             h_max: 200e-12,
@@ -170,77 +170,108 @@ pub(crate) fn phis(e: f64, z: f64, inv_z: f64) -> (f64, f64, f64) {
 /// at the step's start, midpoint and end, and `exp_m1` for e^z − 1 (the library's on one
 /// laser, [`crate::expm1`]'s on lanes).
 #[derive(Debug, Clone, Copy)]
-pub(crate) struct Etd3 {
-    /// The third-order result.
+pub(crate) struct ExpStep {
+    /// The fourth-order result.
     pub high: [f64; 3],
-    /// The embedded second-order result (error estimate only).
+    /// The embedded third-order result (error estimate only).
     pub low: [f64; 3],
-    /// The coefficients at the midpoint stage, for [`StepInfo::at`].
+    /// The coefficients at the second midpoint stage, for [`StepInfo::at`].
     pub mid: Coeffs,
 }
 
-/// [`Etd3`] of `y` over `h` with the model's constants `k`. One `exp_m1` and one division
-/// per component; three coefficient evaluations. Every operation is spelled out, so that
-/// lanes and one laser run the same ones ([`crate::lanes`]).
+/// [`ExpStep`] of `y` over `h` with the model's constants `k`: Cox and Matthews' ETDRK4 and,
+/// from the same stages, their ETD3RK with the end stage in place of its own. One `exp_m1`
+/// and one division per component; four coefficient evaluations. Every operation is spelled
+/// out, so that lanes and one laser run the same ones ([`crate::lanes`]).
 #[inline(always)]
-pub(crate) fn etd3(
+pub(crate) fn etdrk4(
     k: &CoeffConsts,
     y: [f64; 3],
     h: f64,
     s_ext: [f64; 3],
     exp_m1: impl Fn(f64) -> f64,
-) -> Etd3 {
+) -> ExpStep {
     let c0 = k.coeffs(y, s_ext[0]);
-    // Stage a: the first-order step to the midpoint, L = a₀ (from one e^{ah/2} − 1, whose
-    // square-plus-twice gives e^{ah} − 1 for the full step).
-    let mut xa = [0.0; 3];
+    // Per component, with L = a₀: e^{Lh/2} − 1 and φ₁(Lh/2) for the half steps, and
+    // e^{Lh} − 1 = (e^{Lh/2} − 1)(e^{Lh/2} + 1) for the full one.
+    let mut eh = [0.0; 3];
+    let mut p1h = [0.0; 3];
     let mut e = [0.0; 3];
     let mut inv_z = [0.0; 3];
+    let mut xa = [0.0; 3];
     for i in 0..3 {
         let zh = 0.5 * c0.a[i] * h;
         // 1/z before e^z − 1 (not e/z after it): the division then runs beside the series
         // instead of after it, on the step's chain of dependent operations.
         let inv_zh = 1.0 / zh;
-        let eh = exp_m1(zh);
-        e[i] = eh * (eh + 2.0);
+        eh[i] = exp_m1(zh);
+        p1h[i] = phi1(eh[i], zh, inv_zh);
+        e[i] = eh[i] * (eh[i] + 2.0);
         inv_z[i] = 0.5 * inv_zh;
-        xa[i] = y[i] + y[i] * eh + c0.b[i] * 0.5 * h * phi1(eh, zh, inv_zh);
+        // Stage a: the midpoint with the start's remainder N₀ = b₀ (first order, ≥ 0).
+        xa[i] = y[i] + y[i] * eh[i] + 0.5 * h * p1h[i] * c0.b[i];
     }
+    // The remainders N = (a − L)·x + b at the stages. Stages b and c combine remainders
+    // that can be negative; they are only sample points, so they are clamped to the
+    // physical range ([`carrier_caps`]; `max` and `min`, not `clamp`, whose check that
+    // its bounds are ordered kept the lanes' loop from vectorising: 2.4× the instructions).
+    let cap = carrier_caps(k, y);
     let ca = k.coeffs(xa, s_ext[1]);
-    // Stage b at the end, from the remainders N = (a − L)·x + b of the start and stage a.
     let mut na = [0.0; 3];
-    let mut ph = [(0.0, 0.0, 0.0); 3];
     let mut xb = [0.0; 3];
     for i in 0..3 {
         na[i] = (ca.a[i] - c0.a[i]) * xa[i] + ca.b[i];
-        ph[i] = phis(e[i], c0.a[i] * h, inv_z[i]);
-        // Its combination 2N_a − N₀ can overshoot below zero; the stage is only a sample
-        // point, so it is clamped to the physical range.
-        xb[i] = (y[i] + y[i] * e[i] + h * ph[i].0 * (2.0 * na[i] - c0.b[i])).max(0.0);
+        xb[i] = (y[i] + y[i] * eh[i] + 0.5 * h * p1h[i] * na[i])
+            .max(0.0)
+            .min(cap[i]);
     }
-    let cb = k.coeffs(xb, s_ext[2]);
+    let cb = k.coeffs(xb, s_ext[1]);
+    let mut nb = [0.0; 3];
+    let mut xc = [0.0; 3];
+    for i in 0..3 {
+        nb[i] = (cb.a[i] - c0.a[i]) * xb[i] + cb.b[i];
+        xc[i] = (xa[i] + xa[i] * eh[i] + 0.5 * h * p1h[i] * (2.0 * nb[i] - c0.b[i]))
+            .max(0.0)
+            .min(cap[i]);
+    }
+    let cc = k.coeffs(xc, s_ext[2]);
     let mut high = [0.0; 3];
     let mut low = [0.0; 3];
     for i in 0..3 {
         let n0 = c0.b[i];
-        let nb = (cb.a[i] - c0.a[i]) * xb[i] + cb.b[i];
-        let (p1, p2, p3) = ph[i];
+        let nc = (cc.a[i] - c0.a[i]) * xc[i] + cc.b[i];
+        let (p1, p2, p3) = phis(e[i], c0.a[i] * h, inv_z[i]);
         let free = y[i] + y[i] * e[i];
-        // Cox & Matthews' ETD3RK, and ETD2 from the same stages.
         high[i] = free
+            + h * ((p1 - 3.0 * p2 + 4.0 * p3) * n0
+                + (2.0 * p2 - 4.0 * p3) * (na[i] + nb[i])
+                + (4.0 * p3 - p2) * nc);
+        low[i] = free
             + h * (p1 * n0
-                + p2 * (4.0 * na[i] - 3.0 * n0 - nb)
-                + p3 * (4.0 * n0 - 8.0 * na[i] + 4.0 * nb));
-        low[i] = free + h * (p1 * n0 + p2 * (nb - n0));
+                + p2 * (4.0 * na[i] - 3.0 * n0 - nc)
+                + p3 * (4.0 * n0 - 8.0 * na[i] + 4.0 * nc));
     }
-    Etd3 { high, low, mid: ca }
+    ExpStep { high, low, mid: cb }
 }
 
-/// The error margin of an [`Etd3`] step ([`error_margin`]), 0 when the result has a
-/// negative (or NaN) component: unlike the first-order steps, the third-order combination
-/// can leave the physical range, and such a step is rejected.
+/// Upper bounds that the exact solution from `y` never crosses, per component: N₁ ≤
+/// max(N₁(0), I/(eV₁)·τ_s, N_g1) and N₂ ≤ max(N₂(0), N_g2) (each carrier equation relaxes
+/// towards a level between its unlit value and its transparency density), and none on S.
 #[inline(always)]
-pub(crate) fn etd3_margin(tol: &Tolerances, y: [f64; 3], st: &Etd3) -> f64 {
+pub(crate) fn carrier_caps(k: &CoeffConsts, y: [f64; 3]) -> [f64; 3] {
+    [
+        y[0].max(k.pump / k.inv_tau_s).max(k.ng1),
+        y[1].max(k.ng2),
+        f64::INFINITY,
+    ]
+}
+
+/// The error margin of an [`ExpStep`] ([`error_margin`]), 0 when the result leaves the
+/// physical range (a negative or NaN component, or carriers above [`carrier_caps`]): unlike
+/// a first-order step, the fourth-order combination can, and such a step is rejected (where
+/// the stiff photon equation makes both orders wrong alike, the estimate alone can miss it).
+#[inline(always)]
+pub(crate) fn step_margin(tol: &Tolerances, k: &CoeffConsts, y: [f64; 3], st: &ExpStep) -> f64 {
     let [n1, n2, s] = y;
     let [h1, h2, hs] = st.high;
     let [l1, l2, ls] = st.low;
@@ -258,7 +289,8 @@ pub(crate) fn etd3_margin(tol: &Tolerances, y: [f64; 3], st: &Etd3) -> f64 {
             s: ls,
         },
     );
-    let physical = (h1 >= 0.0) & (h2 >= 0.0) & (hs >= 0.0);
+    let cap = carrier_caps(k, y);
+    let physical = (h1 >= 0.0) & (h2 >= 0.0) & (hs >= 0.0) & (h1 <= cap[0]) & (h2 <= cap[1]);
     if physical { margin } else { 0.0 }
 }
 
@@ -391,8 +423,8 @@ impl Integrator {
                 piece.s_ext(drive, t + h * (1.0 - 1e-9)),
             ];
             let yv = [y.n1, y.n2, y.s];
-            let st = etd3(&consts, yv, h, s_ext, f64::exp_m1);
-            let margin = etd3_margin(&self.tol, yv, &st);
+            let st = etdrk4(&consts, yv, h, s_ext, f64::exp_m1);
+            let margin = step_margin(&self.tol, &consts, yv, &st);
             let [n1, n2, s] = st.high;
             let high = State { n1, n2, s };
             let cm = st.mid;
@@ -448,7 +480,7 @@ impl Integrator {
 /// tolerance (`atol + rtol·max(|x₀|, |x|)`) to its error estimate (high minus low order);
 /// ∞ for no error, 0 for an infinite one; NaN components are passed over, as `f64::min`
 /// does. The step is accepted when the margin is at least 1. (The inverse, not the norm:
-/// the step-size factor is then 0.9·√margin, one division and a square root fewer on
+/// the step-size factor is then 0.9·margin^¼, one division and a root fewer on
 /// [`crate::lanes`]' chain of dependent operations from one step to the next, which
 /// computes the same.)
 #[inline(always)]
@@ -468,23 +500,22 @@ pub(crate) fn rejects(margin: f64) -> bool {
     margin < 1.0 || margin.is_nan()
 }
 
-/// The step-size factor after a rejected step: 0.9·√margin, at least 0.2; 0.1 for an
-/// infinite or NaN error. (The estimate is O(h³), so ∛margin would be the textbook factor;
-/// the square root, which vectorises where the cube root is a library call, takes 4 % more
-/// attempts on the standard workload.)
+/// The step-size factor after a rejected step: 0.9·margin^¼ (the estimate is O(h⁴)), at
+/// least 0.2; 0.1 for an infinite or NaN error. (Two square roots, which vectorise.)
 #[inline(always)]
 pub(crate) fn shrink(margin: f64) -> f64 {
     if margin > 0.0 {
-        (0.9 * margin.sqrt()).max(0.2)
+        (0.9 * margin.sqrt().sqrt()).max(0.2)
     } else {
         0.1
     }
 }
 
-/// The step-size factor after an accepted step: 0.9·√margin within [0.2, 4] (4 for no error).
+/// The step-size factor after an accepted step: 0.9·margin^¼ within [0.2, 4] (4 for no
+/// error).
 #[inline(always)]
 pub(crate) fn grow(margin: f64) -> f64 {
-    (0.9 * margin.sqrt()).clamp(0.2, 4.0)
+    (0.9 * margin.sqrt().sqrt()).clamp(0.2, 4.0)
 }
 
 /// Classical fixed-step RK4 from `t0` to `t1` with step `dt` (the reference solution;

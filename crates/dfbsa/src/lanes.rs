@@ -4,7 +4,7 @@
 //! [`LANES`] of them side by side: each lane keeps its own time, step size, drive piece,
 //! segment and noise stream and takes exactly the steps [`crate::integrate::Integrator`]
 //! would take for it alone (same step-size control, quiet skips, rejections and noise
-//! draws), but the arithmetic of an attempted step (the three stages' coefficients, the three
+//! draws), but the arithmetic of an attempted step (the four stages' coefficients, the three
 //! `e^z − 1`, the error norm) is done for all lanes in one loop that the compiler vectorises (AVX-512 or
 //! AVX2, picked at run time). So is the bookkeeping of ordinary steps (accept or reject,
 //! the next step size, the detector, the quiet test: `complete_all`); the driver's scalar
@@ -21,7 +21,7 @@ use crate::detect::{OnlineDetector, Spike};
 use crate::drive::{Drive, Piece, PulseShape};
 use crate::error::{Error, Result};
 use crate::expm1::exp_m1;
-use crate::integrate::{Stats, StepInfo, Tolerances, etd3, etd3_margin, grow, rejects, shrink};
+use crate::integrate::{Stats, StepInfo, Tolerances, etdrk4, grow, rejects, shrink, step_margin};
 use crate::model::{CoeffConsts, Coeffs, State, Yamada};
 use crate::noise::Langevin;
 use crate::quiet::Linear;
@@ -843,7 +843,7 @@ fn complete_all(b: &mut Batch) -> u64 {
     b.event.iter().fold(0, |a, &e| a | e)
 }
 
-/// The step of [`crate::integrate`] for every lane ([`etd3`] and [`etd3_margin`], the same
+/// The step of [`crate::integrate`] for every lane ([`etdrk4`] and [`step_margin`], the same
 /// operations as on one laser) and its step-size factors.
 #[inline(always)]
 fn step_all<const COMPLETE: bool>(b: &mut Batch, tol: &Tolerances) -> u64 {
@@ -861,8 +861,8 @@ fn step_all<const COMPLETE: bool>(b: &mut Batch, tol: &Tolerances) -> u64 {
             pump: b.pump[l],
             sp: b.sp[l],
         };
-        let st = etd3(&k, y, b.h[l], [b.s0[l], b.sm[l], b.se[l]], exp_m1);
-        let margin = etd3_margin(tol, y, &st);
+        let st = etdrk4(&k, y, b.h[l], [b.s0[l], b.sm[l], b.se[l]], exp_m1);
+        let margin = step_margin(tol, &k, y, &st);
         b.margin[l] = margin;
         b.shrink[l] = shrink(margin);
         b.grow[l] = grow(margin);

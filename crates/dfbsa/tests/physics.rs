@@ -158,8 +158,8 @@ fn self_pulsation_frequency_ignores_a_spike_cut_off_by_the_end_of_the_run() {
     // (the detector reports it with the run's end as its time); counted, it shortens the
     // last interval by up to a period, which moves the figure by up to 1/136 and by 6e-4 in
     // the case that found it. RK4 at 0.01 ps gives 5.44318 GHz. Over a scan of tolerances
-    // around the default (some of which end inside a spike), every figure stays within the
-    // integration error of the default, 2e-4, and the converged one within 1e-5.
+    // around the default (some of which end inside a spike), every figure stays within 5e-5
+    // of it (the default's own error is 1e-5), and the converged one within 1e-6.
     let n = Neuron::new(&DeviceParams::default(), Bias::MilliAmps(90.0)).unwrap();
     let at = |rtol: f64, h_max: f64| {
         n.with_tolerances(Tolerances {
@@ -174,12 +174,12 @@ fn self_pulsation_frequency_ignores_a_spike_cut_off_by_the_end_of_the_run() {
     };
     let rk4 = 5.44318;
     let converged = at(1e-8, 1e-12);
-    assert!(rel(converged, rk4) < 1e-5, "{converged} GHz");
+    assert!(rel(converged, rk4) < 1e-6, "{converged} GHz");
     let h_max = Tolerances::default().h_max;
     for i in 0..16 {
-        let rtol = 5e-5 * (1.0 + i as f64 / 15.0);
+        let rtol = 1e-4 * (1.0 + 2.0 * i as f64 / 15.0);
         let f = at(rtol, h_max);
-        assert!(rel(f, rk4) < 2e-4, "rtol {rtol}: {f} GHz vs {rk4}");
+        assert!(rel(f, rk4) < 5e-5, "rtol {rtol}: {f} GHz vs {rk4}");
     }
 }
 
