@@ -428,15 +428,25 @@ fn collect_aggregates_last_20_percent_by_hand() {
         ),
         ("0", "")
     );
-    // Two per-seed means 0.5 and 0.2: a resample's mean is 0.2, 0.35 or 0.5, so the 95%
-    // interval runs from 0.2 to 0.5. Both seeds first reach 80% at their first epoch (env
-    // steps 30 and 60); no model files, so no final evaluation.
-    assert!(close(get(0, "success_ci_lo"), 0.2) && close(get(0, "success_ci_hi"), 0.5));
+    // Two per-seed means 0.5 and 0.2: too few for an interval (three at least: with two, a
+    // resample's mean is 0.2, 0.35 or 0.5 and the "interval" would be the seeds' range).
+    // Both seeds first reach 80% at their first epoch (env steps 30 and 60); no model
+    // files, so no final evaluation.
+    assert_eq!(
+        (
+            rows[0]["success_ci_lo"].as_str(),
+            rows[0]["success_ci_hi"].as_str()
+        ),
+        ("", "")
+    );
     assert_eq!(rows[0]["reach80_seeds"], "2");
     assert!(close(get(0, "reach80_env_steps_mean"), 45.0));
     assert_eq!(rows[0]["final_seeds"], "0");
     let md = read(&out.join("ablation.md"));
-    assert!(md.contains("35.0% [20.0%, 50.0%]"), "{md}");
+    assert!(
+        md.contains("35.0% (2 seeds, too few for an interval)"),
+        "{md}"
+    );
     assert!(md.contains("35.0% ± 20.0% (seeds ± 21.2%)"), "{md}");
     assert!(md.contains("27.50 ± 15.28 (seeds ± 17.68)"), "{md}");
     assert!(
@@ -473,7 +483,10 @@ fn collect_aggregates_last_20_percent_by_hand() {
         "{p}"
     );
     assert!(p.contains("\n### Intervals, speed and firing\n"), "{p}");
-    assert!(p.contains("35.0% [20.0%, 50.0%]"), "{p}");
+    assert!(
+        p.contains("35.0% (2 seeds, too few for an interval)"),
+        "{p}"
+    );
     assert!(p.contains("\n- 8×8, T = 2: seeds 0, 1\n"), "{p}");
     assert!(!p.contains("started: 100"), "{p}");
     let e = fails(&photonav(&[

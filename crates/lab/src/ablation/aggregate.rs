@@ -202,7 +202,7 @@ pub struct SeedValues {
     pub values: Vec<f64>,
     /// Their mean (NaN without values).
     pub mean: f64,
-    /// The 95% bootstrap interval of the mean (two seeds or more).
+    /// The 95% bootstrap interval of the mean ([`claims::MIN_SEEDS`] seeds or more).
     pub interval: Option<Interval>,
 }
 
@@ -481,7 +481,12 @@ fn with_interval(v: &SeedValues, percent: bool) -> String {
     };
     match v.interval {
         Some(i) => format!("{} [{}, {}]", f(v.mean), f(i.lo), f(i.hi)),
-        None => format!("{} (one seed)", f(v.mean)),
+        None if v.values.len() == 1 => format!("{} (one seed)", f(v.mean)),
+        None => format!(
+            "{} ({} seeds, too few for an interval)",
+            f(v.mean),
+            v.values.len()
+        ),
     }
 }
 
@@ -616,12 +621,14 @@ impl Report {
         let _ = writeln!(
             s,
             "Brackets: 95% percentile-bootstrap interval of the mean over seeds ({} \
-             resamples, fixed seed; two seeds at least). \"Final Actor\": each run's \
+             resamples, fixed seed; {} seeds at least: with two, it would only be their \
+             range). \"Final Actor\": each run's \
              `model.safetensors` on {n} fresh episodes of its scenario from seed {} (the same \
              episodes for every run; `{FINAL_EVAL_FILE}` in each run folder). \"First at 80%\": \
              the first evaluation epoch with success ≥ 80%, averaged over the seeds that \
              reached it.\n",
             claims::RESAMPLES,
+            claims::MIN_SEEDS,
             self.final_spec.seed
         );
         let _ = writeln!(

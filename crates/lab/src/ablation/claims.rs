@@ -29,6 +29,11 @@ use serde::{Deserialize, Serialize};
 pub const RESAMPLES: usize = 10_000;
 /// Coverage of the intervals.
 pub const LEVEL: f64 = 0.95;
+/// Fewest seeds per setting for an interval. With two, a resample's mean takes only three
+/// values and the percentile "interval" is the range of the two seeds, a statement about
+/// nothing but those two runs; so a claim stays undecided until every setting it compares
+/// has three.
+pub const MIN_SEEDS: usize = 3;
 /// Seed of the resampling (any fixed value: the intervals must repeat).
 const BOOTSTRAP_SEED: u64 = 0x0b00_7575;
 
@@ -67,9 +72,9 @@ fn percentile_interval(mut stats: Vec<f64>) -> Interval {
 }
 
 /// The 95% percentile-bootstrap interval of the mean of `values` (one per seed); `None`
-/// with fewer than two values or any non-finite one.
+/// with fewer than [`MIN_SEEDS`] values or any non-finite one.
 pub fn mean_interval(values: &[f64]) -> Option<Interval> {
-    if values.len() < 2 || !values.iter().all(|v| v.is_finite()) {
+    if values.len() < MIN_SEEDS || !values.iter().all(|v| v.is_finite()) {
         return None;
     }
     let rng = &mut ChaCha8Rng::seed_from_u64(BOOTSTRAP_SEED);
@@ -81,9 +86,9 @@ pub fn mean_interval(values: &[f64]) -> Option<Interval> {
 }
 
 /// The 95% bootstrap interval of `mean(a) − mean(b)`, each resampled on its own; `None`
-/// unless both have at least two finite values.
+/// unless both have at least [`MIN_SEEDS`] finite values.
 pub fn difference_interval(a: &[f64], b: &[f64]) -> Option<Interval> {
-    let ok = |v: &[f64]| v.len() >= 2 && v.iter().all(|x| x.is_finite());
+    let ok = |v: &[f64]| v.len() >= MIN_SEEDS && v.iter().all(|x| x.is_finite());
     if !ok(a) || !ok(b) {
         return None;
     }
@@ -254,9 +259,12 @@ mod tests {
         // Identical seeds: every resample has the same mean.
         let i = mean_interval(&[0.5, 0.5, 0.5]).unwrap();
         assert_eq!((i.lo, i.hi), (0.5, 0.5));
-        // Two values 0 and 1: a resample's mean is 0, 0.5 or 1 with probability ¼, ½, ¼,
-        // so the 2.5% and 97.5% quantiles are 0 and 1.
-        let i = mean_interval(&[0.0, 1.0]).unwrap();
+        // Two values 0 and 1: a resample's mean is 0, 0.5 or 1 with probability ¼, ½, ¼, so
+        // the 2.5% and 97.5% quantiles would be the two seeds themselves: no interval.
+        assert_eq!(mean_interval(&[0.0, 1.0]), None);
+        // Three values 0, 0, 1: a resample's mean is 0 with probability (2/3)³ = 8/27 > 2.5%
+        // and 1 with (1/3)³ = 1/27 > 2.5%, so the quantiles are 0 and 1.
+        let i = mean_interval(&[0.0, 0.0, 1.0]).unwrap();
         assert_eq!((i.lo, i.hi), (0.0, 1.0));
         let wide = mean_interval(&[0.5, 0.9, 0.7, 0.6, 0.8]).unwrap();
         assert!(wide.lo < 0.7 && wide.hi > 0.7 && wide.lo >= 0.5 && wide.hi <= 0.9);
@@ -267,8 +275,9 @@ mod tests {
         );
         assert_eq!(mean_interval(&[0.5]), None);
         assert_eq!(mean_interval(&[0.5, f64::NAN]), None);
-        let d = difference_interval(&[0.75, 0.75], &[0.5, 0.5]).unwrap();
+        let d = difference_interval(&[0.75, 0.75, 0.75], &[0.5, 0.5, 0.5]).unwrap();
         assert_eq!((d.lo, d.hi), (0.25, 0.25));
+        assert_eq!(difference_interval(&[0.75, 0.75], &[0.5, 0.5, 0.5]), None);
         assert_eq!(quantile(&[1.0, 2.0, 3.0], 0.25), 1.5);
     }
 
