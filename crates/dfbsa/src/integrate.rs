@@ -216,30 +216,23 @@ pub(crate) fn etdrk4(
     // physical range ([`carrier_caps`]; `max` and `min`, not `clamp`, whose check that
     // its bounds are ordered kept the lanes' loop from vectorising: 2.4× the instructions).
     let cap = carrier_caps(k, y);
+    let remainder = |c: &Coeffs, x: &[f64; 3], i: usize| (c.a[i] - c0.a[i]) * x[i] + c.b[i];
+    let half_step =
+        |x: f64, n: f64, i: usize| (x + x * eh[i] + 0.5 * h * p1h[i] * n).max(0.0).min(cap[i]);
     let ca = k.coeffs(xa, s_ext[1]);
-    let mut na = [0.0; 3];
-    let mut xb = [0.0; 3];
-    for i in 0..3 {
-        na[i] = (ca.a[i] - c0.a[i]) * xa[i] + ca.b[i];
-        xb[i] = (y[i] + y[i] * eh[i] + 0.5 * h * p1h[i] * na[i])
-            .max(0.0)
-            .min(cap[i]);
-    }
+    let na: [f64; 3] = std::array::from_fn(|i| remainder(&ca, &xa, i));
+    // Stage b: the midpoint again, with stage a's remainder.
+    let xb: [f64; 3] = std::array::from_fn(|i| half_step(y[i], na[i], i));
     let cb = k.coeffs(xb, s_ext[1]);
-    let mut nb = [0.0; 3];
-    let mut xc = [0.0; 3];
-    for i in 0..3 {
-        nb[i] = (cb.a[i] - c0.a[i]) * xb[i] + cb.b[i];
-        xc[i] = (xa[i] + xa[i] * eh[i] + 0.5 * h * p1h[i] * (2.0 * nb[i] - c0.b[i]))
-            .max(0.0)
-            .min(cap[i]);
-    }
+    let nb: [f64; 3] = std::array::from_fn(|i| remainder(&cb, &xb, i));
+    // Stage c: the end, half a step on from stage a.
+    let xc: [f64; 3] = std::array::from_fn(|i| half_step(xa[i], 2.0 * nb[i] - c0.b[i], i));
     let cc = k.coeffs(xc, s_ext[2]);
     let mut high = [0.0; 3];
     let mut low = [0.0; 3];
     for i in 0..3 {
         let n0 = c0.b[i];
-        let nc = (cc.a[i] - c0.a[i]) * xc[i] + cc.b[i];
+        let nc = remainder(&cc, &xc, i);
         let (p1, p2, p3) = phis(e[i], c0.a[i] * h, inv_z[i]);
         let free = y[i] + y[i] * e[i];
         high[i] = free
