@@ -47,7 +47,9 @@ pub struct Tolerances {
     pub atol_n: f64,
     /// Absolute tolerance on S, photons.
     pub atol_s: f64,
-    /// Largest step, s.
+    /// Largest step, s. The default, 1 ns, binds only in the quiet tails between pulses,
+    /// where the error estimate lets steps grow that long (a 200 ps cap took 76 steps per
+    /// sample of the standard workload instead of 63, with the same spikes).
     pub h_max: f64,
     /// Quiet stretches near the resting state crossed in one analytic step
     /// ([`crate::quiet`]); `None` integrates them step by step (the reference).
@@ -63,7 +65,7 @@ impl Default for Tolerances {
             rtol: 2e-4,
             atol_n: 1e20,
             atol_s: 1.0,
-            h_max: 200e-12,
+            h_max: 1e-9,
             quiet: Some(QuietSkip::default()),
         }
     }

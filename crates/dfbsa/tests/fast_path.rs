@@ -50,12 +50,20 @@ fn noiseless_chained_samples_match_the_reference() {
             };
             simulate(&m, m.rest_state(), 0.0, t_end, &train, &opts, None, |_| {}).unwrap()
         };
-        let fast = run(Tolerances::default());
-        let slow = run(reference());
+        // Steps capped at 200 ps: with the default 1 ns cap a quiet tail is crossed in a
+        // few steps anyway and is seldom skipped, so this cap is what exercises the skip.
+        let capped = Tolerances {
+            h_max: 200e-12,
+            ..Tolerances::default()
+        };
+        let fast = run(capped);
+        let slow = run(Tolerances {
+            quiet: None,
+            ..capped
+        });
         // At 5 ns a spiking sample is still recovering when the next pulse comes; of the
         // others, those that reach rest with two steps to spare before it are crossed (9 of
-        // the 22 silent samples at 5 ns: the third-order scheme's steps in a quiet tail are
-        // up to 200 ps long).
+        // the 22 silent samples at 5 ns).
         assert!(fast.stats.skipped >= 8, "{:?}", fast.stats);
         assert!(
             fast.stats.steps < slow.stats.steps,
