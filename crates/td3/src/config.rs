@@ -217,6 +217,9 @@ pub struct TrainConfig {
     pub forced_turn_max_steps: u32,
     /// Forced turn: how many middle LiDAR sectors count as "front" (of 20; 4 = ±18°).
     pub forced_turn_front_sectors: usize,
+    /// Forced turn: environment steps over which its probability falls linearly to 0
+    /// (0 = it never fades, the paper's constant rate).
+    pub forced_turn_fade_steps: u64,
     /// Environment steps between evaluation epochs.
     pub eval_every: u64,
     /// Deterministic episodes per evaluation epoch.
@@ -333,6 +336,7 @@ impl Default for TrainConfig {
             forced_turn_min_steps: 8,
             forced_turn_max_steps: 14,
             forced_turn_front_sectors: 4,
+            forced_turn_fade_steps: 0,
             eval_every: 5_000,
             eval_episodes: 10,
             summary_fraction: 0.2,

@@ -42,7 +42,9 @@ pub fn gaussian_noise(
 /// The forced turn-in-place: when an obstacle in the front sectors is closer than
 /// `distance`, with probability `probability` the robot turns on the spot (v = 0, i.e.
 /// a₀ = −1; a₁ = ±1, direction drawn once) for a duration drawn uniformly from
-/// `min_steps..=max_steps`, whatever the policy says.
+/// `min_steps..=max_steps`, whatever the policy says. With `fade_steps` > 0 the probability
+/// falls linearly to 0 at that environment step, so late training sees the policy's own
+/// actions near obstacles.
 #[derive(Clone, Debug)]
 pub struct ForcedTurn {
     /// Trigger distance (m).
@@ -55,6 +57,8 @@ pub struct ForcedTurn {
     pub max_steps: u32,
     /// Number of middle LiDAR sectors that count as "front".
     pub front_sectors: usize,
+    /// Steps over which `probability` falls linearly to 0 (0 = constant).
+    pub fade_steps: u64,
     remaining: u32,
     action: [f32; ACTION_DIM],
 }
@@ -70,6 +74,7 @@ impl ForcedTurn {
         min_steps: u32,
         max_steps: u32,
         front_sectors: usize,
+        fade_steps: u64,
     ) -> Self {
         assert!(min_steps >= 1 && min_steps <= max_steps && (1..=SECTORS).contains(&front_sectors));
         ForcedTurn {
@@ -78,6 +83,7 @@ impl ForcedTurn {
             min_steps,
             max_steps,
             front_sectors,
+            fade_steps,
             remaining: 0,
             action: [0.0; 2],
         }
@@ -89,20 +95,35 @@ impl ForcedTurn {
         start..start + self.front_sectors
     }
 
+    /// The probability of starting a turn on a triggered step at environment step `step`.
+    pub fn probability_at(&self, step: u64) -> f32 {
+        if self.fade_steps == 0 {
+            return self.probability;
+        }
+        let left = 1.0 - step.min(self.fade_steps) as f64 / self.fade_steps as f64;
+        self.probability * left as f32
+    }
+
     /// Whether a turn is under way.
     pub fn active(&self) -> bool {
         self.remaining > 0
     }
 
-    /// Called once per environment step with the current observation (its first 20 values
-    /// are the sector distances in m): the turn action to take instead of the policy's, or
-    /// `None` to follow the policy. Call [`ForcedTurn::reset`] at episode ends.
-    pub fn next(&mut self, obs: &[f32], rng: &mut impl Rng) -> Option<[f32; ACTION_DIM]> {
+    /// Called once per environment step `step` with the current observation (its first 20
+    /// values are the sector distances in m): the turn action to take instead of the
+    /// policy's, or `None` to follow the policy. Call [`ForcedTurn::reset`] at episode ends.
+    pub fn next(
+        &mut self,
+        obs: &[f32],
+        step: u64,
+        rng: &mut impl Rng,
+    ) -> Option<[f32; ACTION_DIM]> {
         if self.remaining == 0 {
             let nearest = obs[self.front()]
                 .iter()
                 .fold(f32::INFINITY, |m, &d| m.min(d));
-            if nearest >= self.distance || rng.random::<f32>() >= self.probability {
+            // The draw is taken even once faded out, so a fade leaves the other draws alone.
+            if nearest >= self.distance || rng.random::<f32>() >= self.probability_at(step) {
                 return None;
             }
             self.remaining = rng.random_range(self.min_steps..=self.max_steps);
@@ -144,6 +165,7 @@ impl Explorer {
                 cfg.forced_turn_min_steps,
                 cfg.forced_turn_max_steps,
                 cfg.forced_turn_front_sectors,
+                cfg.forced_turn_fade_steps,
             ),
             rng: crate::component_rng(cfg.seed, "explore"),
         }
@@ -157,7 +179,7 @@ impl Explorer {
         obs: &[f32],
         step: u64,
     ) -> [f32; ACTION_DIM] {
-        match self.turn.next(obs, &mut self.rng) {
+        match self.turn.next(obs, step, &mut self.rng) {
             Some(turn) => turn,
             None => gaussian_noise(policy_action, self.schedule.sigma(step), &mut self.rng),
         }
@@ -219,26 +241,26 @@ mod tests {
     #[test]
     fn forced_turn_triggers_only_near_front_obstacles_and_lasts_8_to_14_steps() {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
-        let mut ft = ForcedTurn::new(0.6, 0.15, 8, 14, 4);
+        let mut ft = ForcedTurn::new(0.6, 0.15, 8, 14, 4, 0);
         assert_eq!(ft.front(), 8..12);
         // Far obstacles, or near ones on the side (sector 0 = −90°): never.
         let mut side = vec![5.0; 24];
         side[0] = 0.2;
         assert!(
-            (0..2000).all(|_| ft.next(&obs_with_front(0.7), &mut rng).is_none()
-                && ft.next(&side, &mut rng).is_none())
+            (0..2000).all(|_| ft.next(&obs_with_front(0.7), 0, &mut rng).is_none()
+                && ft.next(&side, 0, &mut rng).is_none())
         );
         // Near front obstacle: starts with probability 0.15, then runs its length regardless.
         let (mut starts, mut trials) = (0, 0);
         let mut lengths = Vec::new();
         while starts < 300 {
             trials += 1;
-            if let Some(a) = ft.next(&obs_with_front(0.5), &mut rng) {
+            if let Some(a) = ft.next(&obs_with_front(0.5), 0, &mut rng) {
                 starts += 1;
                 assert_eq!(a[0], -1.0, "v = 0");
                 let mut len = 1;
                 while ft.active() {
-                    assert_eq!(ft.next(&obs_with_front(9.0), &mut rng), Some(a));
+                    assert_eq!(ft.next(&obs_with_front(9.0), 0, &mut rng), Some(a));
                     len += 1;
                 }
                 lengths.push(len);
@@ -248,5 +270,26 @@ mod tests {
         assert!((p - 0.15).abs() < 0.03, "{p}");
         assert!(lengths.iter().all(|l| (8..=14).contains(l)));
         assert!(lengths.contains(&8) && lengths.contains(&14));
+    }
+
+    #[test]
+    fn a_faded_forced_turn_falls_linearly_then_never_fires() {
+        let ft = ForcedTurn::new(0.6, 0.2, 8, 14, 4, 1000);
+        assert_eq!(ft.probability_at(0), 0.2);
+        assert!((ft.probability_at(250) - 0.15).abs() < 1e-7);
+        assert!((ft.probability_at(750) - 0.05).abs() < 1e-7);
+        assert_eq!(ft.probability_at(1000), 0.0);
+        assert_eq!(ft.probability_at(u64::MAX), 0.0);
+        assert_eq!(ForcedTurn::new(0.6, 0.2, 8, 14, 4, 0).probability_at(10_000_000), 0.2);
+        // Past the fade a near front obstacle no longer starts a turn, and the trigger's
+        // draw is still taken: the same RNG stream as an unfaded helper that says no.
+        let mut faded = ForcedTurn::new(0.6, 0.2, 8, 14, 4, 1000);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        assert!((0..2000).all(|_| faded.next(&obs_with_front(0.3), 1000, &mut rng).is_none()));
+        let mut fresh = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        (0..2000).for_each(|_| {
+            fresh.random::<f32>();
+        });
+        assert_eq!(rng.random::<u64>(), fresh.random::<u64>());
     }
 }
