@@ -280,7 +280,10 @@ mod tests {
         assert!((ft.probability_at(750) - 0.05).abs() < 1e-7);
         assert_eq!(ft.probability_at(1000), 0.0);
         assert_eq!(ft.probability_at(u64::MAX), 0.0);
-        assert_eq!(ForcedTurn::new(0.6, 0.2, 8, 14, 4, 0).probability_at(10_000_000), 0.2);
+        assert_eq!(
+            ForcedTurn::new(0.6, 0.2, 8, 14, 4, 0).probability_at(10_000_000),
+            0.2
+        );
         // Past the fade a near front obstacle no longer starts a turn, and the trigger's
         // draw is still taken: the same RNG stream as an unfaded helper that says no.
         let mut faded = ForcedTurn::new(0.6, 0.2, 8, 14, 4, 1000);
