@@ -8,7 +8,7 @@ use navsim::Scenario;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
-use td3::{EpochMetrics, TrainConfig, Trainer, tail_mean_std};
+use td3::{EpochMetrics, TrainConfig, Trainer, Validation, tail_mean_std};
 
 /// Files of a run folder.
 pub const CONFIG_FILE: &str = "config.toml";
@@ -22,6 +22,10 @@ pub const MODEL_FILE: &str = "model.safetensors";
 pub const BEST_MODEL_FILE: &str = "best.safetensors";
 /// Run summary.
 pub const SUMMARY_FILE: &str = "summary.json";
+/// The Actor of the epoch with the best validation success (`[[validation]]` runs only).
+pub const SELECTED_MODEL_FILE: &str = "selected.safetensors";
+/// One row per validated epoch (`[[validation]]` runs only).
+pub const VALIDATION_FILE: &str = "validation.csv";
 
 /// Reads and validates a training config file.
 pub fn load_config(path: &Path) -> Result<TrainConfig> {
@@ -92,6 +96,13 @@ pub struct TrainSummary {
     /// seed repeats its numbers only on the same SIMD level. Absent in older summaries.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub machine: Option<String>,
+    /// With `[[validation]]`: the epoch whose Actor is `selected.safetensors`, and its
+    /// validation success.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub selected_epoch: Option<u64>,
+    /// The selected epoch's validation success rate.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub selected_validation_success: Option<f64>,
 }
 
 /// What a training run left behind.
@@ -167,8 +178,10 @@ pub fn train(
         )
     })?;
     let mut rows = Vec::new();
+    let mut validations = Vec::new();
     if opts.resume {
         rows = resume(&dir, &mut trainer)?;
+        validations = resume_validation(&dir, &mut trainer, &rows)?;
     }
     on(TrainEvent::Start {
         dir: &dir,
@@ -190,6 +203,10 @@ pub fn train(
             best = best.max(m.success_rate);
             rows.push(m);
             save_run(&dir, &trainer, &rows, improved)?;
+            if trainer.validates_now() {
+                let v = trainer.validate()?;
+                record_validation(&dir, &trainer, &mut validations, v)?;
+            }
             on(TrainEvent::Epoch(rows.last().expect("just pushed")));
         }
     }
@@ -198,6 +215,10 @@ pub fn train(
     let mut summary = summarise(&cfg, &rows, trainer.wall_s(), !trainer.finished());
     let m = crate::bench::machine();
     summary.machine = Some(format!("{} ({} cores, {})", m.cpu, m.cores, m.simd));
+    if let Some(v) = selected(&validations) {
+        summary.selected_epoch = Some(v.epoch);
+        summary.selected_validation_success = Some(v.success_rate);
+    }
     write_atomic(
         &dir.join(SUMMARY_FILE),
         crate::to_sorted_json_pretty(&summary)?.as_bytes(),
@@ -206,14 +227,98 @@ pub fn train(
 }
 
 /// The files of a run folder an interrupted save can leave a temporary copy of.
-const SAVED_FILES: [&str; 6] = [
+const SAVED_FILES: [&str; 8] = [
     CONFIG_FILE,
     METRICS_FILE,
     CHECKPOINT_FILE,
     MODEL_FILE,
     BEST_MODEL_FILE,
     SUMMARY_FILE,
+    SELECTED_MODEL_FILE,
+    VALIDATION_FILE,
 ];
+
+/// The validation row whose Actor is the selected one: the highest success, a tie going
+/// to the later (longer trained) epoch.
+fn selected(validations: &[Validation]) -> Option<&Validation> {
+    validations
+        .iter()
+        .max_by(|a, b| a.success_rate.total_cmp(&b.success_rate))
+}
+
+/// Adds an epoch's validation `v` (the Actor in `trainer` is that epoch's): the Actor goes
+/// to `selected.safetensors` when it is the selected one, then `validation.csv` is
+/// rewritten. Both after the epoch's commit point, so a kill in between leaves a row
+/// missing that [`resume_validation`] computes again (the validation is deterministic).
+fn record_validation(
+    dir: &Path,
+    trainer: &Trainer,
+    validations: &mut Vec<Validation>,
+    v: Validation,
+) -> Result<()> {
+    validations.push(v);
+    if selected(validations).is_some_and(|s| s.epoch == v.epoch) {
+        trainer.agent.actor.save(&dir.join(SELECTED_MODEL_FILE))?;
+    }
+    write_validation(&dir.join(VALIDATION_FILE), validations)
+}
+
+fn write_validation(path: &Path, rows: &[Validation]) -> Result<()> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    for r in rows {
+        w.serialize(r)?;
+    }
+    write_atomic(path, &w.into_inner()?)
+}
+
+/// Reads `validation.csv` (empty when absent).
+pub fn read_validation(path: &Path) -> Result<Vec<Validation>> {
+    if !path.exists() {
+        return Ok(Vec::new());
+    }
+    let text =
+        limits::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    csv::Reader::from_reader(text.as_bytes())
+        .deserialize()
+        .enumerate()
+        .map(|(i, r)| r.with_context(|| format!("{}: row {}", path.display(), i + 1)))
+        .collect()
+}
+
+/// The validation rows of a resumed run, brought in line with its last committed epoch:
+/// rows past it are dropped (all of them with `selected.safetensors` if the selected one
+/// was among them: its Actor is gone with the epoch, so selection starts again), and a
+/// validated last epoch without its row (a kill after the commit point) is validated
+/// again from the loaded Actor.
+fn resume_validation(
+    dir: &Path,
+    trainer: &mut Trainer,
+    rows: &[EpochMetrics],
+) -> Result<Vec<Validation>> {
+    let path = dir.join(VALIDATION_FILE);
+    let mut v = read_validation(&path)?;
+    let last = rows.last().map_or(0, |r| r.epoch);
+    let before = selected(&v).map(|s| s.epoch);
+    v.retain(|r| r.epoch <= last);
+    if before.is_some_and(|e| e > last) {
+        v.clear();
+        let p = dir.join(SELECTED_MODEL_FILE);
+        if p.exists() {
+            std::fs::remove_file(&p).with_context(|| format!("cannot remove {}", p.display()))?;
+        }
+        eprintln!(
+            "{}: the selected Actor was of an epoch past the last checkpoint; removed",
+            p.display()
+        );
+    }
+    if last > 0 && trainer.validates_now() && v.last().is_none_or(|r| r.epoch < last) {
+        let again = trainer.validate()?;
+        record_validation(dir, trainer, &mut v, again)?;
+    } else if path.exists() {
+        write_validation(&path, &v)?;
+    }
+    Ok(v)
+}
 
 /// Saves one epoch in the order `td3::resume` relies on, each file crash-safely: the
 /// checkpoint (the commit point, carrying the epoch's row), the Actor, the best Actor when
@@ -317,6 +422,8 @@ pub fn summarise(
         best_success_rate: rows.iter().map(|r| r.success_rate).fold(0.0, f64::max),
         interrupted,
         machine: None,
+        selected_epoch: None,
+        selected_validation_success: None,
     }
 }
 

@@ -153,3 +153,76 @@ fn goal_seeker_baseline_evaluates() {
     // In an empty room the controller cannot hit a box; it reaches most goals.
     assert!(v["success_rate"].as_f64().unwrap() >= 0.6, "{v}");
 }
+
+#[test]
+fn validation_selects_an_epoch_and_a_killed_row_is_validated_again_to_the_same_numbers() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = dir.path().join("tiny-validation.toml");
+    // Four epochs (300 steps each); validated from step 600 on, so epochs 2–4.
+    let text = TINY.replace("total_steps = 600", "total_steps = 1200")
+        + "validation_episodes = 4\nvalidation_from_step = 600\n\
+           [[validation]]\nscenario = \"scenarios/empty.toml\"\n\
+           [[validation]]\nkind = \"corridor\"\n";
+    std::fs::write(&cfg, text).unwrap();
+    let run = dir.path().join("run");
+    let run_s = run.to_str().unwrap();
+    let cfg_s = cfg.to_str().unwrap();
+    let out = ok(&photonav(&[
+        "train", "--config", cfg_s, "--out", run_s, "--quiet",
+    ]));
+    let summary: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
+    let read = |p: &Path| std::fs::read_to_string(p).unwrap();
+    let csv = read(&run.join("validation.csv"));
+    let lines: Vec<&str> = csv.lines().collect();
+    assert_eq!(
+        lines[0],
+        "epoch,env_steps,success_rate,collision_rate,avg_reward"
+    );
+    let epochs: Vec<&str> = lines[1..]
+        .iter()
+        .map(|l| l.split(',').next().unwrap())
+        .collect();
+    assert_eq!(epochs, ["2", "3", "4"]);
+    // The summary names the row with the highest success (ties: the later epoch).
+    let rows: Vec<(u64, f64)> = lines[1..]
+        .iter()
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            (f[0].parse().unwrap(), f[2].parse().unwrap())
+        })
+        .collect();
+    let best = rows.iter().map(|r| r.1).fold(f64::NEG_INFINITY, f64::max);
+    let want = rows.iter().rev().find(|r| r.1 == best).unwrap().0;
+    assert_eq!(summary["selected_epoch"], want);
+    assert_eq!(summary["selected_validation_success"], best);
+    assert!(run.join("selected.safetensors").exists());
+    if want == 4 {
+        assert_eq!(
+            std::fs::read(run.join("selected.safetensors")).unwrap(),
+            std::fs::read(run.join("model.safetensors")).unwrap()
+        );
+    }
+    // A kill after epoch 4's commit point, before its validation row: resuming validates
+    // the loaded Actor again, to the same numbers.
+    let without_last = lines[..lines.len() - 1].join("\n") + "\n";
+    std::fs::write(run.join("validation.csv"), without_last).unwrap();
+    ok(&photonav(&["train", "--resume", "--out", run_s, "--quiet"]));
+    assert_eq!(read(&run.join("validation.csv")), csv);
+
+    // Bad entries name the list they are in.
+    std::fs::write(
+        &cfg,
+        TINY.to_string() + "[[validation]]\nkind = \"corridor\"\nweight = 0.0\n",
+    )
+    .unwrap();
+    let o = photonav(&[
+        "train",
+        "--config",
+        cfg_s,
+        "--out",
+        dir.path().join("bad").to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("validation[0].weight"), "{err}");
+}

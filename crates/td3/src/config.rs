@@ -17,9 +17,11 @@ pub enum ConfigError {
         /// The limit's message (value, limit, how to raise it).
         reason: String,
     },
-    /// An entry of `[[mix]]` is invalid.
-    #[error("config field `mix[{index}].{field}`: {msg}")]
+    /// An entry of `[[mix]]` (or `[[validation]]`) is invalid.
+    #[error("config field `{list}[{index}].{field}`: {msg}")]
     Mix {
+        /// The list: `mix` or `validation`.
+        list: &'static str,
         /// The entry's index in the file.
         index: usize,
         /// Its field.
@@ -111,8 +113,19 @@ pub struct MixEntry {
 /// Checks `[[mix]]` entries: exactly one of `scenario` and `kind`, a non-empty path, a
 /// finite weight > 0. Errors name `mix[i].field`.
 pub fn validate_mix(mix: &[MixEntry]) -> Result<(), ConfigError> {
+    validate_entries("mix", mix)
+}
+
+/// [`validate_mix`] for the entries of the list `list` (`mix`, `validation`), whose name
+/// the errors carry.
+pub fn validate_entries(list: &'static str, mix: &[MixEntry]) -> Result<(), ConfigError> {
     for (index, e) in mix.iter().enumerate() {
-        let err = |field, msg: String| ConfigError::Mix { index, field, msg };
+        let err = |field, msg: String| ConfigError::Mix {
+            list,
+            index,
+            field,
+            msg,
+        };
         match (&e.scenario, &e.kind) {
             (Some(_), Some(_)) => {
                 return Err(err(
@@ -303,6 +316,22 @@ pub struct TrainConfig {
     /// Unset: the mix from the first episode.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub mix_from_step: Option<u64>,
+    /// Model selection: `[[validation]]` worlds (the `[[mix]]` syntax, the run's own
+    /// draws never touched). At every evaluation epoch from `validation_from_step` on, the
+    /// Actor runs the same `validation_episodes` episodes drawn from them (seeded by
+    /// `validation_seed` alone), and the one with the highest success is written to
+    /// `selected.safetensors`. Empty: off.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub validation: Vec<MixEntry>,
+    /// Episodes of each validation.
+    pub validation_episodes: u32,
+    /// First environment step at which an epoch is validated; unset = half of
+    /// `total_steps`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub validation_from_step: Option<u64>,
+    /// Seed of the validation episodes: the same episodes for every epoch and every seed
+    /// of the run, so the epochs (and the runs) are compared on one set.
+    pub validation_seed: u64,
 }
 
 impl Default for TrainConfig {
@@ -366,6 +395,10 @@ impl Default for TrainConfig {
             train_action_delay: None,
             mix: Vec::new(),
             mix_from_step: None,
+            validation: Vec::new(),
+            validation_episodes: 200,
+            validation_from_step: None,
+            validation_seed: 0x7a11_da7e,
         }
     }
 }
@@ -609,6 +642,22 @@ impl TrainConfig {
 
     fn validate_mix(&self) -> Result<(), ConfigError> {
         validate_mix(&self.mix)?;
+        validate_entries("validation", &self.validation)?;
+        if !self.validation.is_empty() && self.validation_episodes == 0 {
+            return Err(ConfigError::Invalid {
+                field: "validation_episodes",
+                msg: "must be >= 1 with `[[validation]]` entries".into(),
+            });
+        }
+        if let Some(n) = self.validation_from_step.filter(|&n| n > self.total_steps) {
+            return Err(ConfigError::Invalid {
+                field: "validation_from_step",
+                msg: format!(
+                    "{n} is above total_steps ({}): no epoch would be validated",
+                    self.total_steps
+                ),
+            });
+        }
         match self.mix_from_step {
             Some(_) if self.mix.is_empty() => Err(ConfigError::Invalid {
                 field: "mix_from_step",
@@ -639,6 +688,11 @@ impl TrainConfig {
             "eval_episodes",
             limits::EPISODES,
             u64::from(self.eval_episodes),
+        )?;
+        lim(
+            "validation_episodes",
+            limits::EPISODES,
+            u64::from(self.validation_episodes),
         )?;
         lim("buffer_size", limits::BUFFER_SIZE, self.buffer_size as u64)?;
         lim("snn_steps", limits::SNN_STEPS, self.snn_steps as u64)?;
@@ -869,6 +923,34 @@ mod tests {
         let e = bad("total_steps = 1000\nmix_from_step = 1000\n[[mix]]\nkind = \"rooms\"\n");
         assert!(
             e.contains("mix_from_step") && e.contains("total_steps (1000)"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn validation_entries_episodes_and_start_are_checked_and_named() {
+        let ok = TrainConfig::from_toml_str(
+            "total_steps = 1000\nvalidation_from_step = 1000\n[[validation]]\nkind = \"rooms\"\n",
+        )
+        .unwrap();
+        assert_eq!((ok.validation.len(), ok.validation_episodes), (1, 200));
+        let bad = |t: &str| TrainConfig::from_toml_str(t).unwrap_err().to_string();
+        let e = bad("[[validation]]\nkind = \"rooms\"\nweight = -1.0\n");
+        assert!(e.contains("`validation[0].weight`"), "{e}");
+        let e = bad("[[validation]]\nscenario = \"a.toml\"\nkind = \"rooms\"\n");
+        assert!(e.contains("`validation[0].kind`"), "{e}");
+        let e = bad("validation_episodes = 0\n[[validation]]\nkind = \"rooms\"\n");
+        assert!(
+            e.contains("validation_episodes") && e.contains(">= 1"),
+            "{e}"
+        );
+        let e = bad("validation_episodes = 100000000\n");
+        assert!(e.contains("validation_episodes"), "{e}");
+        let e = bad(
+            "total_steps = 1000\nvalidation_from_step = 1001\n[[validation]]\nkind = \"clutter\"\n",
+        );
+        assert!(
+            e.contains("validation_from_step") && e.contains("total_steps (1000)"),
             "{e}"
         );
     }

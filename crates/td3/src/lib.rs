@@ -53,4 +53,4 @@ pub use metrics::tail_mean_std;
 pub use nstep::NStep;
 pub use replay::{Batch, ReplayBuffer};
 pub use rng::component_rng;
-pub use train::{EpochMetrics, METRICS_COLUMNS, TrainError, Trainer};
+pub use train::{EpochMetrics, METRICS_COLUMNS, TrainError, Trainer, Validation};

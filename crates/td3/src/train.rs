@@ -114,9 +114,11 @@ pub enum TrainError {
     /// The scenario could not be loaded or an episode could not be placed.
     #[error(transparent)]
     Env(#[from] NavError),
-    /// A `[[mix]]` scenario file could not be loaded.
-    #[error("config field `mix[{index}].scenario` = \"{path}\": {error}")]
+    /// A `[[mix]]` (or `[[validation]]`) scenario file could not be loaded.
+    #[error("config field `{list}[{index}].scenario` = \"{path}\": {error}")]
     MixScenario {
+        /// The list: `mix` or `validation`.
+        list: &'static str,
         /// The entry's index.
         index: usize,
         /// The file as written.
@@ -209,6 +211,21 @@ const EVAL_SEED: u64 = 0xe7a1_0000;
 /// Seed offset of the world mix's draws.
 const MIX_SEED: u64 = 0x0a11_3e1d;
 
+/// What the Actor did on a run's validation episodes (`[[validation]]`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Validation {
+    /// The evaluation epoch validated.
+    pub epoch: u64,
+    /// Environment steps at that epoch.
+    pub env_steps: u64,
+    /// Fraction of the episodes that reached the goal.
+    pub success_rate: f64,
+    /// Fraction that collided.
+    pub collision_rate: f64,
+    /// Mean episode reward.
+    pub avg_reward: f64,
+}
+
 /// The training world mix of `cfg` (`None` when `mix` is empty): scenario files loaded (an
 /// unreadable or invalid one is an error naming `mix[i].scenario`), generators as named.
 pub fn load_mix(cfg: &TrainConfig) -> Result<Option<WorldMix>, TrainError> {
@@ -222,6 +239,16 @@ pub fn mix_from_entries(
     seed: u64,
     overrides: navsim::WorldOverrides,
 ) -> Result<Option<WorldMix>, TrainError> {
+    entries_to_mix("mix", mix, seed, overrides)
+}
+
+/// [`mix_from_entries`] for the list `list` (`mix`, `validation`), whose name errors carry.
+fn entries_to_mix(
+    list: &'static str,
+    mix: &[crate::config::MixEntry],
+    seed: u64,
+    overrides: navsim::WorldOverrides,
+) -> Result<Option<WorldMix>, TrainError> {
     if mix.is_empty() {
         return Ok(None);
     }
@@ -230,13 +257,14 @@ pub fn mix_from_entries(
         let source = match (&e.scenario, e.kind) {
             (Some(path), _) => {
                 let sc = Scenario::from_file(path).map_err(|error| TrainError::MixScenario {
+                    list,
                     index,
                     path: path.clone(),
                     error,
                 })?;
                 if sc.spec.lidar.sectors + 4 != snn::OBS_DIM {
                     return Err(TrainError::ObsWidth {
-                        scenario: format!("mix[{index}].scenario = {path}"),
+                        scenario: format!("{list}[{index}].scenario = {path}"),
                         sectors: sc.spec.lidar.sectors,
                         found: sc.spec.lidar.sectors + 4,
                         expected: snn::OBS_DIM,
@@ -494,6 +522,51 @@ impl Trainer {
             &mut env,
             self.cfg.eval_episodes as usize,
         )?)
+    }
+
+    /// Whether the epoch that has just ended is validated: `[[validation]]` is set and the
+    /// run is at or past `validation_from_step` (half the run when unset).
+    pub fn validates_now(&self) -> bool {
+        let from = self
+            .cfg
+            .validation_from_step
+            .unwrap_or(self.cfg.total_steps / 2);
+        !self.cfg.validation.is_empty() && self.step >= from
+    }
+
+    /// Runs the Actor's deterministic policy on the run's validation episodes: drawn from
+    /// `[[validation]]` by `validation_seed` alone (the same episodes at every epoch and
+    /// for every seed; goals anywhere, the worlds as written), so epochs can be compared.
+    /// Touches no training state.
+    pub fn validate(&mut self) -> Result<Validation, TrainError> {
+        let mut mix = entries_to_mix(
+            "validation",
+            &self.cfg.validation,
+            self.cfg.validation_seed,
+            navsim::WorldOverrides::default(),
+        )?
+        .ok_or(ConfigError::Invalid {
+            field: "validation",
+            msg: "needs at least one `[[validation]]` entry".into(),
+        })?;
+        mix.set_history(self.agent.actor.config.history);
+        let n = self.cfg.validation_episodes;
+        let (mut reached, mut collided, mut reward) = (0u32, 0u32, 0.0);
+        for _ in 0..n {
+            let mut ep = mix.next_episode(None)?;
+            let r = crate::evaluate::run_episode(&mut self.agent.actor, &mut ep.env, |_, _| {});
+            reached += u32::from(r.reached);
+            collided += u32::from(r.collided);
+            reward += r.reward;
+        }
+        let per = f64::from(n.max(1));
+        Ok(Validation {
+            epoch: self.epoch,
+            env_steps: self.step,
+            success_rate: f64::from(reached) / per,
+            collision_rate: f64::from(collided) / per,
+            avg_reward: reward / per,
+        })
     }
 
     fn end_epoch(&mut self) -> Result<EpochMetrics, TrainError> {
