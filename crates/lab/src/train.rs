@@ -18,7 +18,7 @@ pub const METRICS_FILE: &str = "metrics.csv";
 pub const CHECKPOINT_FILE: &str = "checkpoint.safetensors";
 /// The trained Actor alone (what `eval`, `act` and `coinfer` load).
 pub const MODEL_FILE: &str = "model.safetensors";
-/// The Actor of the best evaluation epoch.
+/// The Actor of the best evaluation epoch (ties: the later epoch).
 pub const BEST_MODEL_FILE: &str = "best.safetensors";
 /// Run summary.
 pub const SUMMARY_FILE: &str = "summary.json";
@@ -188,7 +188,10 @@ pub fn train(
         total_steps: cfg.total_steps,
         env_steps: trainer.env_steps(),
     });
-    // The best model is the epoch with the highest success so far, resumed runs included.
+    // The best model is the epoch with the highest success so far, resumed runs included;
+    // a tie goes to the later epoch: with 10 episodes per epoch, 100% is often reached
+    // early (seed 1 of docs/results/train-select.md at 35k steps), and the longer trained
+    // Actor of the same score did far better on 100-episode evaluations.
     let mut best = rows
         .iter()
         .map(|r| r.success_rate)
@@ -199,7 +202,7 @@ pub fn train(
             on(TrainEvent::Steps(trainer.env_steps()));
         }
         if let Some(m) = epoch {
-            let improved = m.success_rate > best;
+            let improved = m.success_rate >= best;
             best = best.max(m.success_rate);
             rows.push(m);
             save_run(&dir, &trainer, &rows, improved)?;
@@ -387,7 +390,7 @@ fn resume(dir: &Path, trainer: &mut Trainer) -> Result<Vec<EpochMetrics>> {
             .iter()
             .map(|r| r.success_rate)
             .fold(f64::NEG_INFINITY, f64::max);
-        if last.success_rate > earlier_best {
+        if last.success_rate >= earlier_best {
             trainer.agent.actor.save(&dir.join(BEST_MODEL_FILE))?;
         }
         metrics_csv::write(&metrics, &rows)?;

@@ -6,7 +6,7 @@
 //! 1. `checkpoint.safetensors`: weights, optimizer state and the epoch's metrics row. This is
 //!    the commit point: once it is renamed into place the epoch is saved.
 //! 2. `model.safetensors`: the Actor alone (a copy of what 1 holds).
-//! 3. `best.safetensors`, when the epoch beats every earlier one (also from 1).
+//! 3. `best.safetensors`, when no earlier epoch did better (also from 1).
 //! 4. `metrics.csv`: every row so far (its last row is also in 1).
 //!
 //! A kill at any point therefore leaves a checkpoint at epoch E and `metrics.csv` at epoch E
