@@ -32,12 +32,14 @@ enum Command {
     /// Regenerate report.md, report.html and figures of a run folder.
     Report(cmd::report::ReportArgs),
     /// Train the spiking TD3 agent into runs/NAME/.
-    #[command(after_help = "The run folder: config.toml (the resolved config), metrics.csv \
+    #[command(
+        after_help = "The run folder: config.toml (the resolved config), metrics.csv \
         (one row per evaluation epoch), checkpoint.safetensors (for --resume), \
         model.safetensors (the last epoch's Actor), best.safetensors (the epoch with the best \
         evaluation; ties: the later one), summary.json (the paper's last-20% metric). With \
         [[validation]] entries also selected.safetensors (the best validated epoch) and \
-        validation.csv.")]
+        validation.csv."
+    )]
     Train(cmd::train::TrainArgs),
     /// Evaluate a trained Actor on a scenario (its [task], or random episodes) or a suite.
     Eval(cmd::eval::EvalArgs),
