@@ -284,6 +284,13 @@ impl Trainer {
     /// A fresh run of `cfg` on `scenario`.
     pub fn new(cfg: TrainConfig, scenario: Scenario) -> Result<Self, TrainError> {
         cfg.validate()?;
+        // An unreadable validation world fails here, not half-way through the run.
+        entries_to_mix(
+            "validation",
+            &cfg.validation,
+            cfg.validation_seed,
+            navsim::WorldOverrides::default(),
+        )?;
         // Checked here, at load, rather than by an assertion deep in the first replay push.
         let found = scenario.spec.lidar.sectors + 4;
         if found != snn::OBS_DIM {
