@@ -192,6 +192,9 @@ pub struct Trainer {
     /// Training episodes started per mix entry.
     mix_episodes: Vec<u64>,
     eval_scenario: Scenario,
+    /// The `[[validation]]` worlds, loaded once; each validation draws from a fresh copy,
+    /// so every one meets the same episodes. `None` without entries.
+    validation: Option<WorldMix>,
     curriculum: Curriculum,
     obs: Vec<f32>,
     next_obs: Vec<f32>,
@@ -284,8 +287,8 @@ impl Trainer {
     /// A fresh run of `cfg` on `scenario`.
     pub fn new(cfg: TrainConfig, scenario: Scenario) -> Result<Self, TrainError> {
         cfg.validate()?;
-        // An unreadable validation world fails here, not half-way through the run.
-        entries_to_mix(
+        // Loaded here, so an unreadable validation world fails now, not half-way through.
+        let validation = entries_to_mix(
             "validation",
             &cfg.validation,
             cfg.validation_seed,
@@ -345,6 +348,7 @@ impl Trainer {
             mix,
             mix_episodes,
             eval_scenario: scenario,
+            validation,
             curriculum,
             obs,
             next_obs,
@@ -546,13 +550,7 @@ impl Trainer {
     /// for every seed; goals anywhere, the worlds as written), so epochs can be compared.
     /// Touches no training state.
     pub fn validate(&mut self) -> Result<Validation, TrainError> {
-        let mut mix = entries_to_mix(
-            "validation",
-            &self.cfg.validation,
-            self.cfg.validation_seed,
-            navsim::WorldOverrides::default(),
-        )?
-        .ok_or(ConfigError::Invalid {
+        let mut mix = self.validation.clone().ok_or(ConfigError::Invalid {
             field: "validation",
             msg: "needs at least one `[[validation]]` entry".into(),
         })?;
