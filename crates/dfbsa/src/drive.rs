@@ -148,6 +148,9 @@ pub struct PulseTrain {
     pulses: Vec<Pulse>,
     /// Width of each pulse, in the order of `pulses`.
     widths: Vec<f64>,
+    /// The first start and 1 / the mean spacing of the starts, from which
+    /// [`PulseTrain::index_at`] guesses the pulse at a time before it searches.
+    guess: (f64, f64),
 }
 
 impl PulseTrain {
@@ -207,11 +210,19 @@ impl PulseTrain {
                 });
             }
         }
+        let guess = match (pulses.first(), pulses.last()) {
+            (Some(a), Some(b)) if b.start > a.start => {
+                (a.start, (pulses.len() - 1) as f64 / (b.start - a.start))
+            }
+            (Some(a), _) => (a.start, 0.0),
+            _ => (0.0, 0.0),
+        };
         Ok(PulseTrain {
             shape,
             width,
             pulses,
             widths,
+            guess,
         })
     }
 
@@ -256,11 +267,22 @@ impl PulseTrain {
         &self.widths
     }
 
-    /// Index of the last pulse starting at or before `t`.
+    /// Index of the last pulse starting at or before `t`. The starts strictly increase, so
+    /// a guess `k` with `start[k] ≤ t < start[k + 1]` is the answer. For multiplexed samples
+    /// (even spacing) the guess from the mean spacing is right almost always, which spares
+    /// the array's driver a binary search at every pulse edge; otherwise it searches.
     #[inline]
     fn index_at(&self, t: f64) -> Option<usize> {
-        let i = self.pulses.partition_point(|p| p.start <= t);
-        i.checked_sub(1)
+        let (t0, inv_spacing) = self.guess;
+        let g = (t - t0) * inv_spacing;
+        if g >= 0.0 && !self.pulses.is_empty() {
+            let k = (g as usize).min(self.pulses.len() - 1);
+            let next_after = self.pulses.get(k + 1).is_none_or(|p| p.start > t);
+            if self.pulses[k].start <= t && next_after {
+                return Some(k);
+            }
+        }
+        self.pulses.partition_point(|p| p.start <= t).checked_sub(1)
     }
 
     /// The end of the pulse that started last at or before `t` (−∞ before the first) and
@@ -394,6 +416,41 @@ impl Drive for SampledDrive {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The guessed index is the binary search's, on even, jittered and irregular trains, at
+    /// the starts and ends themselves, between them and outside the train.
+    #[test]
+    fn index_at_equals_the_binary_search() {
+        let even: Vec<f64> = (0..100).map(|j| 1e-9 + j as f64 * 5e-9).collect();
+        let jittered: Vec<f64> = even
+            .iter()
+            .enumerate()
+            .map(|(j, &t)| t + 1e-12 * (((j * 7919) % 13) as f64 - 6.0))
+            .collect();
+        let irregular = vec![0.0, 1e-10, 3e-9, 3.2e-9, 40e-9, 41e-9];
+        for starts in [even, jittered, irregular, vec![2e-9], vec![]] {
+            let pulses = starts
+                .iter()
+                .map(|&start| Pulse {
+                    start,
+                    amplitude: 1.0,
+                })
+                .collect();
+            let train = PulseTrain::new(PulseShape::Rectangular, 5e-11, pulses).unwrap();
+            let mut times = vec![-1.0, -1e-9, 0.0, 1e9, f64::INFINITY, f64::NAN];
+            for &s in &starts {
+                times.extend([s, s - 1e-18, s + 1e-18, s + 2.5e-11, s + 5e-11, s + 1e-9]);
+                times.extend([s.next_down(), s.next_up()]);
+            }
+            for t in times {
+                let want = train
+                    .pulses
+                    .partition_point(|p| p.start <= t)
+                    .checked_sub(1);
+                assert_eq!(train.index_at(t), want, "t = {t:e}, starts {starts:?}");
+            }
+        }
+    }
 
     #[test]
     fn rectangular_train_values_and_breaks() {
