@@ -47,7 +47,7 @@ impl Default for RunOptions {
             dynamic: "scenarios/dynamic.toml".into(),
             episodes: 100,
             seed: 0,
-            training_metrics: "docs/results/train-default/metrics.csv".into(),
+            training_metrics: "docs/results/train-default-rerun/seed2/metrics.csv".into(),
             out: None,
             command: "photonav run".into(),
         }
