@@ -27,9 +27,10 @@ use crate::noise::Langevin;
 use crate::quiet::Linear;
 use crate::sim::{Record, RunOptions, RunResult, check_span};
 
-/// Lanes per group: eight f64 lanes fill one AVX-512 register (two AVX2 ones). (Groups of
-/// two vectors ran the clean standard workload 1.07x faster, but the closed loop's noisy
-/// single-slot runs slower: more lanes idle while a task's last runs finish.)
+/// Lanes per group: eight f64 lanes fill one AVX-512 register (two AVX2 ones). Sixteen ran
+/// the clean standard workload 1.07x faster on AVX2 but 0.85-0.90x as fast on AVX-512, and
+/// the closed loop's noisy single-slot runs slower on both
+/// (`docs/results/speed/laser-step-control-2026-12-25.md`).
 pub const LANES: usize = 8;
 
 /// One run for [`simulate_lanes`]: the arguments of [`crate::sim::simulate_piecewise`].
