@@ -145,6 +145,8 @@ pub struct SeedResult {
     pub rows: Vec<EpochMetrics>,
     /// Fraction of final epochs summarised (its config's `summary_fraction`).
     pub fraction: f64,
+    /// Its config's `learning_starts`: the epochs up to it are the warm-up, not a resume.
+    pub learning_starts: u64,
     /// Its final Actor on fresh episodes, when evaluated.
     pub final_eval: Option<FinalEval>,
 }
@@ -172,12 +174,34 @@ impl SeedResult {
             .find(|r| r.success_rate >= threshold)
             .map(|r| (r.env_steps, r.wall_s))
     }
-    /// Layer-1 and layer-2 firing rates at the last epoch.
+    /// Layer-1 and layer-2 firing rates at the last epoch that trained (a resume's refill
+    /// epoch records none; see [`SeedResult::resumes`]), else at the last epoch.
     pub fn firing(&self) -> (f64, f64) {
         self.rows
-            .last()
+            .iter()
+            .rev()
+            .find(|r| !without_updates(r))
+            .or(self.rows.last())
             .map_or((f64::NAN, f64::NAN), |r| (r.firing_l1, r.firing_l2))
     }
+    /// How often the run was resumed, read from its curve. A resume starts with an empty
+    /// replay buffer and refills it for `learning_starts` steps without an update (README,
+    /// "What a crash can and cannot lose"), so each leaves a stretch of epochs without
+    /// updates that ends past `learning_starts` (the warm-up's own epochs end at or before
+    /// it). A lower bound when `learning_starts` is shorter than an epoch: such a refill
+    /// epoch still trains.
+    pub fn resumes(&self) -> usize {
+        let refill = |r: &EpochMetrics| without_updates(r) && r.env_steps > self.learning_starts;
+        (0..self.rows.len())
+            .filter(|&i| refill(&self.rows[i]) && (i == 0 || !refill(&self.rows[i - 1])))
+            .count()
+    }
+}
+
+/// True for an epoch without a single TD3 update: its loss and Q means are exactly 0 (no
+/// update averages to exactly 0.0).
+fn without_updates(r: &EpochMetrics) -> bool {
+    r.critic_loss == 0.0 && r.actor_loss == 0.0 && r.mean_q == 0.0
 }
 
 /// One setting's finished seeds and their aggregate.
@@ -398,6 +422,7 @@ pub fn collect_evaluating(
                         seed,
                         rows: crate::metrics_csv::read(&dir.join(METRICS_FILE))?,
                         fraction: cfg.summary_fraction,
+                        learning_starts: cfg.learning_starts,
                         final_eval,
                     })
                 }
@@ -792,7 +817,7 @@ impl Report {
     pub fn seeds_csv(&self) -> String {
         let mut s = String::from(
             "setting,seed,epochs,tail_epochs,env_steps,wall_s,reward_mean,reward_std,success_mean,\
-             success_std,final_success,final_reward,reach80_env_steps,firing_l1,firing_l2\n",
+             success_std,final_success,final_reward,reach80_env_steps,firing_l1,firing_l2,resumes\n",
         );
         for r in &self.settings {
             for x in &r.seeds {
@@ -802,7 +827,7 @@ impl Report {
                 let (l1, l2) = x.firing();
                 let _ = writeln!(
                     s,
-                    "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+                    "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
                     r.setting.name,
                     x.seed,
                     x.rows.len(),
@@ -818,7 +843,8 @@ impl Report {
                     x.first_reach(REACH_SUCCESS)
                         .map_or(String::new(), |(n, _)| n.to_string()),
                     num(l1),
-                    num(l2)
+                    num(l2),
+                    x.resumes()
                 );
             }
         }
@@ -910,23 +936,39 @@ impl Report {
         );
         self.markdown_analysis(&mut s, l);
         let _ = writeln!(s, "{} Per seed\n", l.h2());
+        let resumed = self
+            .settings
+            .iter()
+            .flat_map(|r| &r.seeds)
+            .filter(|x| x.resumes() > 0)
+            .count();
+        let runs: usize = self.settings.iter().map(|r| r.seeds.len()).sum();
         let _ = writeln!(
             s,
-            "| Setting | Seed | Epochs | Env steps | Wall (min) | Avg reward | Success rate |"
+            "\"Resumes\": how often a run was stopped and resumed, counted from its curve. A \
+             resume starts with an empty replay buffer and refills it for `learning_starts` \
+             steps without an update (one epoch here, with zero losses in `metrics.csv`), so \
+             a resumed run is an equally valid run, not the one an uninterrupted run would \
+             have been. {resumed} of {runs} runs were resumed.\n"
         );
-        let _ = writeln!(s, "|---|---|---|---|---|---|---|");
+        let _ = writeln!(
+            s,
+            "| Setting | Seed | Epochs | Env steps | Wall (min) | Resumes | Avg reward | Success rate |"
+        );
+        let _ = writeln!(s, "|---|---|---|---|---|---|---|---|");
         for r in &self.settings {
             for x in &r.seeds {
                 let (rm, rs) = x.reward();
                 let (sm, ss) = x.success();
                 let _ = writeln!(
                     s,
-                    "| {} | {} | {} | {} | {:.1} | {} | {} |",
+                    "| {} | {} | {} | {} | {:.1} | {} | {} | {} |",
                     r.setting.label,
                     x.seed,
                     x.rows.len(),
                     x.rows.last().map_or(0, |r| r.env_steps),
                     x.wall_s() / 60.0,
+                    x.resumes(),
                     pm(rm, rs, false),
                     pm(sm, ss, true)
                 );
@@ -1017,6 +1059,60 @@ mod tests {
 
     fn close(a: f64, b: f64) -> bool {
         (a - b).abs() < 1e-12
+    }
+
+    /// An epoch that trained (losses set, firing `l1`) or, with `l1` = 0, one without a
+    /// single update, as a refill after a resume writes it.
+    fn epoch(n: u64, l1: f64) -> EpochMetrics {
+        let trained = l1 > 0.0;
+        EpochMetrics {
+            epoch: n,
+            env_steps: 5000 * n,
+            critic_loss: if trained { 120.0 } else { 0.0 },
+            actor_loss: if trained { -3.5 } else { 0.0 },
+            mean_q: if trained { 2.0 } else { 0.0 },
+            firing_l1: l1,
+            firing_l2: l1 / 2.0,
+            ..EpochMetrics::default()
+        }
+    }
+
+    #[test]
+    fn resumes_are_the_stretches_without_updates_after_the_warm_up() {
+        let run = |l1: &[f64]| SeedResult {
+            seed: 0,
+            rows: (1..).zip(l1).map(|(n, &f)| epoch(n, f)).collect(),
+            fraction: 0.2,
+            learning_starts: 5000,
+            final_eval: None,
+        };
+        // Epochs of 5000 steps, learning_starts 5000: the warm-up epoch, two trained, a
+        // refill (a resume), one trained, two refill epochs in a row, one trained. Two
+        // resumes back to back read the same as one, so this counts as two.
+        let r = run(&[0.0, 0.3, 0.4, 0.0, 0.5, 0.0, 0.0, 0.6]);
+        assert_eq!(
+            r.resumes(),
+            2,
+            "two stretches; back-to-back refills read as one"
+        );
+        assert_eq!(r.firing(), (0.6, 0.3));
+        // Never stopped.
+        assert_eq!(run(&[0.0, 0.3, 0.4]).resumes(), 0);
+        // Resumed right after the warm-up epoch: epoch 2 (10k steps) is a refill.
+        assert_eq!(run(&[0.0, 0.0, 0.3]).resumes(), 1);
+        // Resumed just before the last epoch: firing from the last epoch that trained.
+        let r = run(&[0.0, 0.3, 0.4, 0.0]);
+        assert_eq!(r.resumes(), 1);
+        assert_eq!(r.firing(), (0.4, 0.2));
+        // With a warm-up of two epochs, both are the warm-up.
+        let long = SeedResult {
+            learning_starts: 10_000,
+            ..run(&[0.0, 0.0, 0.3])
+        };
+        assert_eq!(long.resumes(), 0);
+        assert_eq!(run(&[]).resumes(), 0);
+        assert_eq!(run(&[0.0]).firing(), (0.0, 0.0));
+        assert!(run(&[]).firing().0.is_nan());
     }
 
     #[test]
