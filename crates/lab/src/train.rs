@@ -26,6 +26,8 @@ pub const SUMMARY_FILE: &str = "summary.json";
 pub const SELECTED_MODEL_FILE: &str = "selected.safetensors";
 /// One row per validated epoch (`[[validation]]` runs only).
 pub const VALIDATION_FILE: &str = "validation.csv";
+/// The replay buffer at the last saved epoch, so that `--resume` continues with it.
+pub const REPLAY_FILE: &str = "replay.safetensors";
 
 /// Reads and validates a training config file.
 pub fn load_config(path: &Path) -> Result<TrainConfig> {
@@ -230,8 +232,9 @@ pub fn train(
 }
 
 /// The files of a run folder an interrupted save can leave a temporary copy of.
-const SAVED_FILES: [&str; 8] = [
+const SAVED_FILES: [&str; 9] = [
     CONFIG_FILE,
+    REPLAY_FILE,
     METRICS_FILE,
     CHECKPOINT_FILE,
     MODEL_FILE,
@@ -324,10 +327,20 @@ fn resume_validation(
 }
 
 /// Saves one epoch in the order `td3::resume` relies on, each file crash-safely: the
-/// checkpoint (the commit point, carrying the epoch's row), the Actor, the best Actor when
-/// `improved`, and `metrics.csv` last.
+/// replay buffer (before the commit point, so that a checkpoint always has it; see
+/// [`resume_replay`]), the checkpoint (the commit point, carrying the epoch's row), the
+/// Actor, the best Actor when `improved`, and `metrics.csv` last.
 fn save_run(dir: &Path, trainer: &Trainer, rows: &[EpochMetrics], improved: bool) -> Result<()> {
     let last = rows.last().expect("an epoch was just pushed");
+    let replay = trainer.replay();
+    // A buffer too large to read back (limits::FILE_BYTES) is not written: that resume
+    // refills instead. At the project's sizes (200k steps) it is 42 MB.
+    if limits::FILE_BYTES
+        .max()
+        .is_ok_and(|max| (replay.saved_bytes() as u64) < max)
+    {
+        replay.save(&dir.join(REPLAY_FILE), last.env_steps)?;
+    }
     trainer
         .agent
         .save_epoch_checkpoint(&dir.join(CHECKPOINT_FILE), last)?;
@@ -383,6 +396,7 @@ fn resume(dir: &Path, trainer: &mut Trainer) -> Result<Vec<EpochMetrics>> {
     if let Some(last) = rows.last() {
         let radius = (last.goal_radius > 0.0).then_some(last.goal_radius);
         trainer.restore_progress(last.env_steps, last.epoch, radius, last.wall_s)?;
+        resume_replay(dir, trainer, last.env_steps);
         // The files after the commit point are copies of it: write them again so a kill
         // between them leaves nothing stale.
         trainer.agent.actor.save(&dir.join(MODEL_FILE))?;
@@ -396,6 +410,36 @@ fn resume(dir: &Path, trainer: &mut Trainer) -> Result<Vec<EpochMetrics>> {
         metrics_csv::write(&metrics, &rows)?;
     }
     Ok(rows)
+}
+
+/// Loads the replay buffer saved with the checkpoint of step `env_steps`, so that the
+/// resumed run trains on the transitions it had. Without one (a run from before replay
+/// files, a buffer too large to save, a kill between the replay file and the checkpoint,
+/// or a file that does not fit this run) it says why, and the buffer refills for
+/// `learning_starts` steps as before.
+fn resume_replay(dir: &Path, trainer: &mut Trainer, env_steps: u64) {
+    let path = dir.join(REPLAY_FILE);
+    let why = if !path.exists() {
+        "no replay buffer saved".to_string()
+    } else {
+        match nn::TensorFile::load(&path) {
+            Ok(file) => match file.meta_parse::<u64>("env_steps") {
+                Ok(at) if at != env_steps => {
+                    format!("{} is from step {at}, not {env_steps}", path.display())
+                }
+                Ok(_) => match trainer.replay_mut().load(&file) {
+                    Ok(_) => return,
+                    Err(e) => e.to_string(),
+                },
+                Err(e) => e.to_string(),
+            },
+            Err(e) => e.to_string(),
+        }
+    };
+    eprintln!(
+        "{}: {why}; the replay buffer refills for learning_starts steps",
+        dir.display()
+    );
 }
 
 /// Mean ± std over the last `summary_fraction` of epochs (the paper's metric).

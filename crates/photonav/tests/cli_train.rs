@@ -67,12 +67,28 @@ fn train_resume_eval_act() {
         "--quiet",
     ]);
     assert!(!o.status.success());
-    ok(&photonav(&[
+    // The resume continues with the replay buffer saved at step 600 (no refill).
+    assert!(run.join("replay.safetensors").exists());
+    let o = photonav(&[
         "train", "--resume", "--out", run_s, "--steps", "900", "--quiet",
-    ]));
+    ]);
+    ok(&o);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!err.contains("refills"), "{err}");
     let metrics = std::fs::read_to_string(run.join("metrics.csv")).unwrap();
     let last = metrics.lines().last().unwrap();
     assert!(last.starts_with("3,900,"), "{last}");
+    // Without the file, a resume says so and refills as before.
+    std::fs::remove_file(run.join("replay.safetensors")).unwrap();
+    let o = photonav(&[
+        "train", "--resume", "--out", run_s, "--steps", "1200", "--quiet",
+    ]);
+    ok(&o);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("no replay buffer saved; the replay buffer refills"),
+        "{err}"
+    );
 
     // eval: DESIGN.md's JSON.
     let model = run.join("model.safetensors");

@@ -1,6 +1,6 @@
 //! Full learner checkpoints for `--resume`: all six networks, both Adam states, the update
-//! count and the update RNG position, in one safetensors file. (The replay buffer is not
-//! saved: a resumed run refills it.)
+//! count and the update RNG position, in one safetensors file. (The replay buffer has a
+//! file of its own, [`crate::ReplayBuffer::save`]; without it a resumed run refills it.)
 
 use crate::agent::Td3;
 use crate::critic::Critic;

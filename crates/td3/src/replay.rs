@@ -1,7 +1,11 @@
 //! A preallocated ring buffer of transitions with seeded uniform sampling.
 
+use nn::tensorio::{self, Tensors};
+use nn::{TensorFile, TensorIoError};
 use rand::Rng;
 use snn::{ACTION_DIM, OBS_DIM};
+use std::collections::BTreeMap;
+use std::path::Path;
 
 /// A sampled mini-batch, row-major.
 #[derive(Clone, Debug, Default)]
@@ -124,6 +128,84 @@ impl ReplayBuffer {
         self.capacity
     }
 
+    /// Bytes [`ReplayBuffer::save`] writes for the transitions stored now (about; the
+    /// header aside).
+    pub fn saved_bytes(&self) -> usize {
+        self.len * (2 * self.obs_dim + ACTION_DIM + 3) * 4
+    }
+
+    /// Saves the stored transitions to `path` crash-safely, as they lie in the ring (so
+    /// that [`ReplayBuffer::load`] gives the same buffer to the bit), with `env_steps`, the
+    /// training step they were saved at, in the metadata.
+    pub fn save(&self, path: &Path, env_steps: u64) -> Result<(), TensorIoError> {
+        let n = self.len;
+        let d = self.obs_dim;
+        let mut t = Tensors::new();
+        let mut put = |name: &str, width: usize, v: &[f32]| {
+            t.insert(name.into(), (vec![n, width], v[..n * width].to_vec()));
+        };
+        put("obs", d, &self.obs);
+        put("action", ACTION_DIM, &self.action);
+        put("reward", 1, &self.reward);
+        put("next_obs", d, &self.next_obs);
+        put("terminated", 1, &self.terminated);
+        // u32 horizons as f32: exact up to 2^24, and `n_step` is far below.
+        let horizon: Vec<f32> = self.horizon[..n].iter().map(|&h| h as f32).collect();
+        put("horizon", 1, &horizon);
+        let meta = BTreeMap::from([
+            ("capacity".to_string(), self.capacity.to_string()),
+            ("next".to_string(), self.next.to_string()),
+            ("env_steps".to_string(), env_steps.to_string()),
+        ]);
+        tensorio::save(path, &t, &meta)
+    }
+
+    /// Replaces the contents with a file [`ReplayBuffer::save`] wrote, which must have this
+    /// buffer's capacity and observation width; returns the `env_steps` it was saved at.
+    /// On an error the buffer is left as it was.
+    pub fn load(&mut self, file: &TensorFile) -> Result<u64, TensorIoError> {
+        let capacity: usize = file.meta_parse("capacity")?;
+        if capacity != self.capacity {
+            return Err(file.bad_meta(
+                "capacity",
+                &format!("this run's buffer_size is {}", self.capacity),
+            ));
+        }
+        let next: usize = file.meta_parse("next")?;
+        let env_steps: u64 = file.meta_parse("env_steps")?;
+        let n = file.shape("reward")?.first().copied().unwrap_or(0);
+        if n > capacity || next >= capacity || (n < capacity && next != n) {
+            return Err(file.bad_meta(
+                "next",
+                &format!("must be the length ({n}) below capacity, and below {capacity}"),
+            ));
+        }
+        let d = self.obs_dim;
+        let obs = file.tensor("obs", &[n, d])?;
+        let action = file.tensor("action", &[n, ACTION_DIM])?;
+        let reward = file.tensor("reward", &[n, 1])?;
+        let next_obs = file.tensor("next_obs", &[n, d])?;
+        let terminated = file.tensor("terminated", &[n, 1])?;
+        let horizon = file.tensor("horizon", &[n, 1])?;
+        if let Some(h) = horizon.iter().find(|h| !(h.fract() == 0.0 && **h >= 1.0)) {
+            return Err(TensorIoError::Corrupt {
+                path: file.path.clone(),
+                reason: format!("tensor `horizon` holds {h}; must be whole steps >= 1"),
+            });
+        }
+        self.obs[..n * d].copy_from_slice(obs);
+        self.action[..n * ACTION_DIM].copy_from_slice(action);
+        self.reward[..n].copy_from_slice(reward);
+        self.next_obs[..n * d].copy_from_slice(next_obs);
+        self.terminated[..n].copy_from_slice(terminated);
+        for (dst, &h) in self.horizon.iter_mut().zip(horizon) {
+            *dst = h as u32;
+        }
+        self.len = n;
+        self.next = next;
+        Ok(env_steps)
+    }
+
     /// Fills `batch` with `size` transitions drawn uniformly (with replacement) using `rng`.
     ///
     /// # Panics
@@ -163,6 +245,66 @@ mod tests {
 
     fn obs(v: f32) -> [f32; OBS_DIM] {
         [v; OBS_DIM]
+    }
+
+    /// Batches of `n` rows drawn with the same seed from `rb`.
+    fn draw(rb: &ReplayBuffer, n: usize) -> Batch {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let mut b = Batch::default();
+        rb.sample_into(n, &mut rng, &mut b);
+        b
+    }
+
+    #[test]
+    fn a_saved_buffer_loads_back_to_the_same_draws_and_a_mismatch_is_refused() {
+        let dir = tempfile::tempdir().unwrap();
+        // Part-filled (next = len) and wrapped (7 pushes into 5: next = 2).
+        for pushes in [3, 7] {
+            let mut rb = ReplayBuffer::new(5);
+            for k in 0..pushes {
+                rb.push_n(
+                    &obs(k as f32),
+                    &[0.1, -0.2],
+                    k as f32,
+                    &obs(k as f32 + 0.5),
+                    k % 3 == 0,
+                    1 + k % 3,
+                );
+            }
+            let path = dir.path().join(format!("replay-{pushes}.safetensors"));
+            rb.save(&path, 1000 + pushes as u64).unwrap();
+            let mut back = ReplayBuffer::new(5);
+            let file = TensorFile::load(&path).unwrap();
+            assert_eq!(back.load(&file).unwrap(), 1000 + pushes as u64);
+            assert_eq!((back.len(), back.next), (rb.len(), rb.next));
+            let (a, b) = (draw(&rb, 50), draw(&back, 50));
+            assert_eq!(
+                (
+                    a.obs,
+                    a.action,
+                    a.reward,
+                    a.next_obs,
+                    a.terminated,
+                    a.horizon
+                ),
+                (
+                    b.obs,
+                    b.action,
+                    b.reward,
+                    b.next_obs,
+                    b.terminated,
+                    b.horizon
+                )
+            );
+            // Into a buffer of another size: an error naming the key, the buffer untouched.
+            let mut other = ReplayBuffer::new(6);
+            let e = other.load(&file).unwrap_err().to_string();
+            assert!(
+                e.contains("capacity") && e.contains("buffer_size is 6"),
+                "{e}"
+            );
+            assert!(other.is_empty());
+        }
     }
 
     #[test]

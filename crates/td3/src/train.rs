@@ -204,7 +204,7 @@ pub struct Trainer {
     wall_offset: f64,
     started: std::time::Instant,
     /// A fresh run explores uniformly and calibrates firing once warm-up ends; a resumed
-    /// run keeps its trained Actor and refills the buffer with it.
+    /// run keeps its trained Actor (and, without a saved buffer, refills it with that Actor).
     fresh: bool,
 }
 
@@ -418,9 +418,20 @@ impl Trainer {
         self.wall_offset + self.started.elapsed().as_secs_f64()
     }
 
+    /// The replay buffer (to save it beside a checkpoint).
+    pub fn replay(&self) -> &ReplayBuffer {
+        &self.replay
+    }
+
+    /// The replay buffer, to load a saved one into ([`ReplayBuffer::load`]) when resuming.
+    pub fn replay_mut(&mut self) -> &mut ReplayBuffer {
+        &mut self.replay
+    }
+
     /// Puts a resumed run's counters back: steps, epochs, curriculum radius, wall time.
-    /// The replay buffer starts empty and refills for `learning_starts` steps (acting with
-    /// the loaded Actor and exploration noise, no recalibration) before updates resume.
+    /// Unless a saved replay buffer is loaded ([`Trainer::replay_mut`]), the buffer starts
+    /// empty and refills for `learning_starts` steps (acting with the loaded Actor and
+    /// exploration noise, no recalibration) before updates resume.
     pub fn restore_progress(
         &mut self,
         env_steps: u64,
