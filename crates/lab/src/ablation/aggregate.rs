@@ -174,8 +174,8 @@ impl SeedResult {
             .find(|r| r.success_rate >= threshold)
             .map(|r| (r.env_steps, r.wall_s))
     }
-    /// Layer-1 and layer-2 firing rates at the last epoch that trained (a resume's refill
-    /// epoch records none; see [`SeedResult::resumes`]), else at the last epoch.
+    /// Layer-1 and layer-2 firing rates at the last epoch that trained (a refill epoch
+    /// records none; see [`SeedResult::refills`]), else at the last epoch.
     pub fn firing(&self) -> (f64, f64) {
         self.rows
             .iter()
@@ -184,13 +184,13 @@ impl SeedResult {
             .or(self.rows.last())
             .map_or((f64::NAN, f64::NAN), |r| (r.firing_l1, r.firing_l2))
     }
-    /// How often the run was resumed, read from its curve. A resume starts with an empty
-    /// replay buffer and refills it for `learning_starts` steps without an update (README,
-    /// "What a crash can and cannot lose"), so each leaves a stretch of epochs without
-    /// updates that ends past `learning_starts` (the warm-up's own epochs end at or before
-    /// it). A lower bound when `learning_starts` is shorter than an epoch: such a refill
-    /// epoch still trains.
-    pub fn resumes(&self) -> usize {
+    /// How often the run was resumed without its replay buffer, read from its curve. Such
+    /// a resume (every resume before replay files, 2026-12-25) starts with an empty buffer
+    /// and refills it for `learning_starts` steps without an update (README, "What a crash
+    /// can and cannot lose"), so each leaves a stretch of epochs without updates that ends
+    /// past `learning_starts` (the warm-up's own epochs end at or before it). A lower bound
+    /// when `learning_starts` is shorter than an epoch: such a refill epoch still trains.
+    pub fn refills(&self) -> usize {
         let refill = |r: &EpochMetrics| without_updates(r) && r.env_steps > self.learning_starts;
         (0..self.rows.len())
             .filter(|&i| refill(&self.rows[i]) && (i == 0 || !refill(&self.rows[i - 1])))
@@ -817,7 +817,7 @@ impl Report {
     pub fn seeds_csv(&self) -> String {
         let mut s = String::from(
             "setting,seed,epochs,tail_epochs,env_steps,wall_s,reward_mean,reward_std,success_mean,\
-             success_std,final_success,final_reward,reach80_env_steps,firing_l1,firing_l2,resumes\n",
+             success_std,final_success,final_reward,reach80_env_steps,firing_l1,firing_l2,refills\n",
         );
         for r in &self.settings {
             for x in &r.seeds {
@@ -844,7 +844,7 @@ impl Report {
                         .map_or(String::new(), |(n, _)| n.to_string()),
                     num(l1),
                     num(l2),
-                    x.resumes()
+                    x.refills()
                 );
             }
         }
@@ -940,20 +940,20 @@ impl Report {
             .settings
             .iter()
             .flat_map(|r| &r.seeds)
-            .filter(|x| x.resumes() > 0)
+            .filter(|x| x.refills() > 0)
             .count();
         let runs: usize = self.settings.iter().map(|r| r.seeds.len()).sum();
         let _ = writeln!(
             s,
-            "\"Resumes\": how often a run was stopped and resumed, counted from its curve. A \
-             resume starts with an empty replay buffer and refills it for `learning_starts` \
-             steps without an update (one epoch here, with zero losses in `metrics.csv`), so \
-             a resumed run is an equally valid run, not the one an uninterrupted run would \
-             have been. {resumed} of {runs} runs were resumed.\n"
+            "\"Refills\": how often a run was resumed without its replay buffer, counted from \
+             its curve. Such a resume (every resume before the buffer was saved with the \
+             checkpoint, 2026-12-25) started with an empty buffer and refilled it for \
+             `learning_starts` steps without an update: one epoch here, with zero losses in \
+             `metrics.csv`. {resumed} of {runs} runs were resumed that way.\n"
         );
         let _ = writeln!(
             s,
-            "| Setting | Seed | Epochs | Env steps | Wall (min) | Resumes | Avg reward | Success rate |"
+            "| Setting | Seed | Epochs | Env steps | Wall (min) | Refills | Avg reward | Success rate |"
         );
         let _ = writeln!(s, "|---|---|---|---|---|---|---|---|");
         for r in &self.settings {
@@ -968,7 +968,7 @@ impl Report {
                     x.rows.len(),
                     x.rows.last().map_or(0, |r| r.env_steps),
                     x.wall_s() / 60.0,
-                    x.resumes(),
+                    x.refills(),
                     pm(rm, rs, false),
                     pm(sm, ss, true)
                 );
@@ -1078,7 +1078,7 @@ mod tests {
     }
 
     #[test]
-    fn resumes_are_the_stretches_without_updates_after_the_warm_up() {
+    fn refills_are_the_stretches_without_updates_after_the_warm_up() {
         let run = |l1: &[f64]| SeedResult {
             seed: 0,
             rows: (1..).zip(l1).map(|(n, &f)| epoch(n, f)).collect(),
@@ -1091,26 +1091,26 @@ mod tests {
         // resumes back to back read the same as one, so this counts as two.
         let r = run(&[0.0, 0.3, 0.4, 0.0, 0.5, 0.0, 0.0, 0.6]);
         assert_eq!(
-            r.resumes(),
+            r.refills(),
             2,
             "two stretches; back-to-back refills read as one"
         );
         assert_eq!(r.firing(), (0.6, 0.3));
         // Never stopped.
-        assert_eq!(run(&[0.0, 0.3, 0.4]).resumes(), 0);
+        assert_eq!(run(&[0.0, 0.3, 0.4]).refills(), 0);
         // Resumed right after the warm-up epoch: epoch 2 (10k steps) is a refill.
-        assert_eq!(run(&[0.0, 0.0, 0.3]).resumes(), 1);
+        assert_eq!(run(&[0.0, 0.0, 0.3]).refills(), 1);
         // Resumed just before the last epoch: firing from the last epoch that trained.
         let r = run(&[0.0, 0.3, 0.4, 0.0]);
-        assert_eq!(r.resumes(), 1);
+        assert_eq!(r.refills(), 1);
         assert_eq!(r.firing(), (0.4, 0.2));
         // With a warm-up of two epochs, both are the warm-up.
         let long = SeedResult {
             learning_starts: 10_000,
             ..run(&[0.0, 0.0, 0.3])
         };
-        assert_eq!(long.resumes(), 0);
-        assert_eq!(run(&[]).resumes(), 0);
+        assert_eq!(long.refills(), 0);
+        assert_eq!(run(&[]).refills(), 0);
         assert_eq!(run(&[0.0]).firing(), (0.0, 0.0));
         assert!(run(&[]).firing().0.is_nan());
     }
