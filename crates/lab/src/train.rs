@@ -333,11 +333,12 @@ fn resume_validation(
 fn save_run(dir: &Path, trainer: &Trainer, rows: &[EpochMetrics], improved: bool) -> Result<()> {
     let last = rows.last().expect("an epoch was just pushed");
     let replay = trainer.replay();
-    // A buffer too large to read back (limits::FILE_BYTES) is not written: that resume
-    // refills instead. At the project's sizes (200k steps) it is 42 MB.
+    // A buffer too large to read back (limits::FILE_BYTES, less a MiB for the header) is
+    // not written: that resume refills instead. At the project's sizes (200k steps) it is
+    // 42 MB.
     if limits::FILE_BYTES
         .max()
-        .is_ok_and(|max| (replay.saved_bytes() as u64) < max)
+        .is_ok_and(|max| replay.saved_bytes() as u64 + (1 << 20) < max)
     {
         replay.save(&dir.join(REPLAY_FILE), last.env_steps)?;
     }
