@@ -419,28 +419,36 @@ fn resume(dir: &Path, trainer: &mut Trainer) -> Result<Vec<EpochMetrics>> {
 /// or a file that does not fit this run) it says why, and the buffer refills for
 /// `learning_starts` steps as before.
 fn resume_replay(dir: &Path, trainer: &mut Trainer, env_steps: u64) {
-    let path = dir.join(REPLAY_FILE);
-    let why = if !path.exists() {
-        "no replay buffer saved".to_string()
-    } else {
-        match nn::TensorFile::load(&path) {
-            Ok(file) => match file.meta_parse::<u64>("env_steps") {
-                Ok(at) if at != env_steps => {
-                    format!("{} is from step {at}, not {env_steps}", path.display())
-                }
-                Ok(_) => match trainer.replay_mut().load(&file) {
-                    Ok(_) => return,
-                    Err(e) => e.to_string(),
-                },
-                Err(e) => e.to_string(),
-            },
-            Err(e) => e.to_string(),
-        }
-    };
-    eprintln!(
-        "{}: {why}; the replay buffer refills for learning_starts steps",
-        dir.display()
-    );
+    if let Err(why) = load_replay(&dir.join(REPLAY_FILE), trainer, env_steps) {
+        eprintln!(
+            "{}: {why}; the replay buffer refills for learning_starts steps",
+            dir.display()
+        );
+    }
+}
+
+/// [`resume_replay`]'s load, with the reason as text when there is nothing to load.
+fn load_replay(
+    path: &Path,
+    trainer: &mut Trainer,
+    env_steps: u64,
+) -> std::result::Result<(), String> {
+    if !path.exists() {
+        return Err("no replay buffer saved".into());
+    }
+    let file = nn::TensorFile::load(path).map_err(|e| e.to_string())?;
+    let at: u64 = file.meta_parse("env_steps").map_err(|e| e.to_string())?;
+    if at != env_steps {
+        return Err(format!(
+            "{} is from step {at}, not {env_steps}",
+            path.display()
+        ));
+    }
+    trainer
+        .replay_mut()
+        .load(&file)
+        .map_err(|e| e.to_string())?;
+    Ok(())
 }
 
 /// Mean ± std over the last `summary_fraction` of epochs (the paper's metric).
