@@ -266,12 +266,31 @@ pub fn matmul_atb_cols(
     );
 }
 
+/// The lane count of [`dot`]'s accumulators, which [`crate::matvec`] follows.
+pub(crate) const DOT_LANES: usize = 16;
+
 /// Dot product with 16 independent accumulators so the compiler can vectorise it
 /// (a single running sum is a serial dependency chain it may not reorder): lane sums
 /// `acc[l] = Σ_c a[16c+l]·b[16c+l]`, then `((acc[0] + acc[1]) + … + acc[15]) + tail`.
-/// [`crate::matvec::MatVec`] reproduces exactly this order.
+/// [`crate::matvec::MatVec`] reproduces exactly this order. Always inlined, so that it is
+/// compiled for the caller's target features (the SIMD variants of `matvec`).
+#[inline(always)]
 pub fn dot(a: &[f32], b: &[f32]) -> f32 {
-    crate::matvec::dot_inline(a, b)
+    const LANES: usize = DOT_LANES;
+    assert_eq!(a.len(), b.len());
+    let mut acc = [0.0f32; LANES];
+    let (ca, cb) = (a.chunks_exact(LANES), b.chunks_exact(LANES));
+    let (ra, rb) = (ca.remainder(), cb.remainder());
+    for (x, y) in ca.zip(cb) {
+        for l in 0..LANES {
+            acc[l] += x[l] * y[l];
+        }
+    }
+    let mut tail = 0.0;
+    for (x, y) in ra.iter().zip(rb) {
+        tail += x * y;
+    }
+    acc.iter().sum::<f32>() + tail
 }
 
 #[cfg(test)]

@@ -27,7 +27,7 @@ const TILE: usize = 64;
 /// Below this many outputs the plain row layout (one `dot` per output) is used.
 const MIN_TILED: usize = 16;
 /// Lane sums in [`crate::matmul::dot`].
-const LANES: usize = 16;
+const LANES: usize = crate::matmul::DOT_LANES;
 
 /// The widest SIMD instruction set this CPU offers that the kernels use.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -246,27 +246,8 @@ fn tiles_avx2(w: &[f32], x: &[f32], active: &[u32], starts: &[usize; 18], y: &mu
 fn rows_generic(w: &[f32], x: &[f32], y: &mut [f32]) {
     let k = x.len();
     for (yj, row) in y.iter_mut().zip(w.chunks_exact(k)) {
-        *yj = dot_inline(x, row);
+        *yj = crate::matmul::dot(x, row);
     }
-}
-
-/// [`crate::matmul::dot`], inlined so that it is compiled for the caller's target features.
-#[inline(always)]
-pub(crate) fn dot_inline(a: &[f32], b: &[f32]) -> f32 {
-    assert_eq!(a.len(), b.len());
-    let mut acc = [0.0f32; LANES];
-    let (ca, cb) = (a.chunks_exact(LANES), b.chunks_exact(LANES));
-    let (ra, rb) = (ca.remainder(), cb.remainder());
-    for (x, y) in ca.zip(cb) {
-        for l in 0..LANES {
-            acc[l] += x[l] * y[l];
-        }
-    }
-    let mut tail = 0.0;
-    for (x, y) in ra.iter().zip(rb) {
-        tail += x * y;
-    }
-    acc.iter().sum::<f32>() + tail
 }
 
 /// The tiled product, `S` outputs at a time (`S` divides `TILE`): for each class of
