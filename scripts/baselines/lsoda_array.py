@@ -7,7 +7,8 @@ each driven from its resting state by 100 samples of 5 ns, one 100 ps rectangula
 sample of peak k*u photons, u in [0, 2) from the same SplitMix64 hash as
 `dfbsa::array::standard_workload`. Each pulse and each gap is one solve_ivp(method="LSODA")
 call (the drive's edges are never crossed), with photonav's own tolerances by default
-(rtol 1e-4, atol 1e20 m^-3 on the carriers and 1 photon on S). Spikes are counted on the
+(rtol 2e-4, atol 1e20 m^-3 on the carriers and 1 photon on S; `photonav bench --compare`
+passes the array's tolerances explicitly, so the two solvers cannot drift apart). Spikes are counted on the
 solver's steps as photonav counts them: S - S_ext rising through 1e6 photons, ending below
 half of that.
 
@@ -107,12 +108,16 @@ def main():
     p.add_argument("--k", type=float, default=8783.691, help="photons per unit input (photonav's calibrated k)")
     p.add_argument("--period", type=float, default=5e-9, help="sample period, s")
     p.add_argument("--width", type=float, default=100e-12, help="pulse width, s")
-    p.add_argument("--rtol", type=float, default=1e-4, help="LSODA rtol (photonav's default)")
+    p.add_argument("--rtol", type=float, default=2e-4, help="LSODA rtol (photonav's default)")
+    p.add_argument("--atol-n", type=float, default=1e20, help="LSODA atol on the carriers, m^-3 (photonav's default)")
+    p.add_argument("--atol-s", type=float, default=1.0, help="LSODA atol on S, photons (photonav's default)")
     p.add_argument("--procs", type=int, default=os.cpu_count(), help="parallel processes")
     a = p.parse_args()
     if not (1 <= a.channels <= 128 and 1 <= a.samples <= 100_000 and a.procs >= 1):
         p.error("--channels must lie in 1..128, --samples in 1..100000, --procs >= 1")
-    atol = np.array([1e20, 1e20, 1.0])
+    if not (0 < a.rtol < 1 and a.atol_n > 0 and a.atol_s > 0):
+        p.error("--rtol must lie in (0, 1), --atol-n and --atol-s above 0")
+    atol = np.array([a.atol_n, a.atol_n, a.atol_s])
     jobs = [(c, a.samples, a.k, a.period, a.width, a.rtol, atol) for c in range(a.channels)]
     t = time.perf_counter()
     # fork: the script may arrive on stdin, which a spawned child could not re-import.
@@ -122,6 +127,7 @@ def main():
     print(f"channels: {a.channels}")
     print(f"samples: {a.samples}")
     print(f"procs: {a.procs}")
+    print(f"rtol: {a.rtol:g}")
     print(f"spikes: {sum(spikes)}")
     print(f"seconds: {secs:.3f}")
     print(f"channel_samples_per_s: {a.channels * a.samples / secs:.2f}")

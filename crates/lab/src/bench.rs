@@ -388,13 +388,29 @@ pub fn run_baseline(group: Group, python: &Path, dir: &Path, into: &mut Baseline
         }
         Group::Laser => {
             let name = "scripts/baselines/lsoda_array.py";
-            let channels = LSODA_CHANNELS.to_string();
-            let lsoda = run_script_text(python, name, LSODA_SCRIPT, &["--channels", &channels])?;
+            let args = lsoda_args(&dfbsa::ArrayConfig::default().tol);
+            let args: Vec<&str> = args.iter().map(String::as_str).collect();
+            let lsoda = run_script_text(python, name, LSODA_SCRIPT, &args)?;
             need(&lsoda, &["channel_samples_per_s"], name)?;
             into.lsoda = lsoda;
         }
     }
     Ok(())
+}
+
+/// The LSODA reference's arguments: [`LSODA_CHANNELS`] lasers at the tolerances `tol` of
+/// the array it is compared with (like with like: a looser LSODA would be faster).
+pub fn lsoda_args(tol: &dfbsa::Tolerances) -> Vec<String> {
+    vec![
+        "--channels".into(),
+        LSODA_CHANNELS.to_string(),
+        "--rtol".into(),
+        format!("{:e}", tol.rtol),
+        "--atol-n".into(),
+        format!("{:e}", tol.atol_n),
+        "--atol-s".into(),
+        format!("{:e}", tol.atol_s),
+    ]
 }
 
 /// Checks that `dir` holds the shared baselines' scripts, so that a missing one is an error
@@ -650,6 +666,33 @@ pub fn compare_json(rounds: &[(Measured, Baselines, Vec<Ratio>)]) -> serde_json:
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The LSODA reference runs at the array's own tolerances: passed explicitly, and the
+    /// script's defaults (what a reader running it by hand gets) are the same numbers.
+    #[test]
+    fn lsoda_runs_at_the_arrays_tolerances() {
+        let tol = dfbsa::ArrayConfig::default().tol;
+        let args = lsoda_args(&tol);
+        let value = |flag: &str| -> f64 {
+            let i = args.iter().position(|a| a == flag).unwrap();
+            args[i + 1].parse().unwrap()
+        };
+        assert_eq!(value("--channels"), LSODA_CHANNELS as f64);
+        assert_eq!(value("--rtol"), tol.rtol);
+        assert_eq!(value("--atol-n"), tol.atol_n);
+        assert_eq!(value("--atol-s"), tol.atol_s);
+        let default_of = |flag: &str| -> f64 {
+            let line = LSODA_SCRIPT
+                .lines()
+                .find(|l| l.contains(&format!("\"{flag}\"")))
+                .unwrap();
+            let rest = &line[line.find("default=").unwrap() + "default=".len()..];
+            rest[..rest.find(',').unwrap()].parse().unwrap()
+        };
+        assert_eq!(default_of("--rtol"), tol.rtol);
+        assert_eq!(default_of("--atol-n"), tol.atol_n);
+        assert_eq!(default_of("--atol-s"), tol.atol_s);
+    }
 
     /// The lines torch_td3_update.py prints (format of its `main`).
     const TORCH_OUT: &str = "loadavg_1min_at_start: 0.35\ntorch_version: 2.15.0+cu130\nthreads: 2\n\
