@@ -53,7 +53,7 @@ def test_ideal_laser_array_reproduces_the_software_spikes(model):
     _, currents, spikes = actor.act(_observations(8, seed=3))
     u = currents[:, 0, :].astype(np.float64)  # T = 1: the first (only) step's currents
     lasers = LaserArray(channels=actor.h2)
-    assert lasers.channels == 128 and lasers.noise == "none"
+    assert lasers.channels == 256 and lasers.noise == "none"  # the bundled 256 x 256 Actor
     assert np.allclose(lasers.thresholds(), 1.0, atol=1e-6)
     fired = lasers.drive(u)
     assert fired.shape == u.shape and fired.dtype == np.bool_

@@ -29,8 +29,8 @@
 //! - `none`: the ideal array. A **consistency check** (the simulator agrees with software
 //!   by construction, to the calibration's 10⁻⁴), not a prediction of a lab's error rate.
 //! - `paper`: the named-source model above at level [`PAPER_LEVEL`] = 0.05, where the
-//!   bundled hardware-unaware model (`models/spiking-td3-default.safetensors`) gives
-//!   about the paper's 0.051 % / 0.059 %: `photonav coinfer sweep --task task1` crosses
+//!   bundled model of then (`models/paper-td3-seed1.safetensors`, hardware-unaware) gave
+//!   about the paper's 0.051 % / 0.059 %: `photonav coinfer sweep --task task1` crossed
 //!   0.051 % at level 0.047 (2 seeds pooled per level). The preset's values:
 //!
 //!   | source | value at level 0.05 |

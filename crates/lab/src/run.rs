@@ -47,7 +47,7 @@ impl Default for RunOptions {
             dynamic: "scenarios/dynamic.toml".into(),
             episodes: 100,
             seed: 0,
-            training_metrics: "docs/results/train-default-rerun/seed2/metrics.csv".into(),
+            training_metrics: "docs/results/train-h256/seed3/metrics.csv".into(),
             out: None,
             command: "photonav run".into(),
         }
@@ -112,6 +112,9 @@ pub struct TaskScore {
 /// The photonic energy and latency estimate.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct EnergyFigures {
+    /// Lasers in the array: one per layer-2 neuron of the model.
+    #[serde(default = "paper_lasers")]
+    pub lasers: usize,
     /// One chip, mW.
     pub chip_power_mw: f64,
     /// The array, W.
@@ -120,6 +123,11 @@ pub struct EnergyFigures {
     pub latency_ps: f64,
     /// Energy per inference, nJ.
     pub energy_nj_per_inference: f64,
+}
+
+/// The paper's array size, which every run folder written before `lasers` was recorded used.
+fn paper_lasers() -> usize {
+    dfbsa::EnergyModel::default().devices
 }
 
 /// `summary.json` of a run.
@@ -269,7 +277,13 @@ pub fn run(opts: &RunOptions, on: &mut dyn FnMut(RunEvent)) -> Result<RunOutcome
 
     // 4. Energy and latency; the neuron demo figures.
     on(RunEvent::Stage("laser neuron figures"));
-    let energy = dfbsa::EnergyModel::default().report()?;
+    // One laser per layer-2 neuron: a wider Actor needs a larger array and more power.
+    let lasers = actor.config.h2;
+    let energy = dfbsa::EnergyModel {
+        devices: lasers,
+        ..dfbsa::EnergyModel::default()
+    }
+    .report()?;
     crate::laser::demo(&crate::laser::DemoOptions::defaults_into(
         &dir.join("laser"),
     ))?;
@@ -284,6 +298,7 @@ pub fn run(opts: &RunOptions, on: &mut dyn FnMut(RunEvent)) -> Result<RunOutcome
         dynamic: dyn_eval,
         coinfer,
         energy: EnergyFigures {
+            lasers,
             chip_power_mw: energy.chip_power_mw,
             array_power_w: energy.array_power_w,
             latency_ps: energy.latency_ps,
@@ -339,6 +354,11 @@ pub fn comparison_table(s: &RunSummary) -> String {
             .get(t)
             .map_or("—".into(), |t| pct3(t.score.error_rate))
     };
+    let energy_row = format!(
+        "energy per inference (nJ; {} lasers, the paper's {})",
+        s.energy.lasers,
+        paper_lasers()
+    );
     let rows = [
         (
             "navigation success (arena)",
@@ -369,7 +389,7 @@ pub fn comparison_table(s: &RunSummary) -> String {
             "—".into(),
         ),
         (
-            "energy per inference (nJ)",
+            energy_row.as_str(),
             num(s.energy.energy_nj_per_inference, 3),
             num(p.energy_nj_per_inference, 2),
         ),

@@ -57,7 +57,7 @@ fn act_prints_one_json_line_per_row_matching_the_library() {
         let current: Vec<f32> = serde_json::from_value(line["layer2_current"].clone()).unwrap();
         assert_eq!(current, taps.layer2_current);
         let spikes: Vec<u8> = serde_json::from_value(line["layer2_spikes"].clone()).unwrap();
-        assert_eq!(spikes.len(), 128);
+        assert_eq!(spikes.len(), 128); // ActorConfig::default()'s layer 2
         assert!(
             spikes
                 .iter()

@@ -44,15 +44,26 @@ fn run_writes_everything_it_promises() {
     let s: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     assert_eq!(s["arena"]["episodes"], 3);
+    // The bundled Actor's layer 2 has 256 neurons, one laser each.
     for t in ["task1", "task2"] {
         let c = &s["coinfer"][t];
-        assert_eq!(c["channels"], 128);
+        assert_eq!(c["channels"], 256);
         let (m, n) = (
             c["mismatches"].as_f64().unwrap(),
             c["samples"].as_f64().unwrap(),
         );
-        assert!((c["error_rate"].as_f64().unwrap() - m / (128.0 * n)).abs() < 1e-12);
+        assert!((c["error_rate"].as_f64().unwrap() - m / (256.0 * n)).abs() < 1e-12);
     }
+    // Energy of 256 lasers at the paper's operating point: 32.0731 mW × 256 = 8.2107 W,
+    // × 191.2046 ps = 1.56993 nJ (the paper's 128 lasers: 0.785 nJ).
+    assert_eq!(s["energy"]["lasers"], 256);
+    let nj = s["energy"]["energy_nj_per_inference"].as_f64().unwrap();
+    assert!((nj - 1.56993).abs() < 1e-4, "{nj}");
+    assert!(
+        stdout
+            .contains("| energy per inference (nJ; 256 lasers, the paper's 128) | 1.570 | 0.78 |"),
+        "{stdout}"
+    );
     // The markdown links figures relatively; the HTML inlines them.
     let md = std::fs::read_to_string(out.join("report.md")).unwrap();
     assert!(md.contains("](trajectories.png)") && !md.contains("](/"));

@@ -13,7 +13,7 @@ pub const ACTION_DIM: usize = 2;
 pub struct ActorConfig {
     /// Neurons in the first spiking layer.
     pub h1: usize,
-    /// Neurons in the second spiking layer (the laser array: 128).
+    /// Neurons in the second spiking layer, one laser each (the paper: 128; the default: 256).
     pub h2: usize,
     /// Time steps T per control step.
     pub steps: usize,

@@ -840,7 +840,20 @@ mod tests {
                 ..preact.clone()
             }
         );
-        assert_eq!(read("default.toml"), preact);
+        // The default until 2026-12-25 is kept as default128.toml; the default itself is
+        // the h256 screen that replaced it, on both cores.
+        assert_eq!(read("default128.toml"), preact);
+        let h256 = read("h256.toml");
+        assert_eq!(
+            h256,
+            TrainConfig {
+                actor_h1: 256,
+                actor_h2: 256,
+                threads: 1,
+                ..preact.clone()
+            }
+        );
+        assert_eq!(read("default.toml"), TrainConfig { threads: 2, ..h256 });
         let mix = read("mix.toml");
         assert_eq!(
             mix,
