@@ -21,7 +21,8 @@ pub struct EnergyArgs {
     /// Saturable-absorber current, mA.
     #[arg(long, value_name = "MA", default_value_t = 1.93)]
     sa_current_ma: f64,
-    /// Number of lasers in the array.
+    /// Number of lasers in the array, one per layer-2 neuron (the paper's 128; the bundled
+    /// 256 × 256 model needs 256).
     #[arg(long, value_name = "N", default_value_t = 128)]
     devices: usize,
     /// Self-pulsation frequency that sets the latency, GHz.
