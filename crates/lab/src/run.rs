@@ -517,3 +517,21 @@ fn coinfer_stage(model: &Path, dir: &Path) -> Result<BTreeMap<String, TaskScore>
     }
     Ok(out)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Run folders written before `lasers` was recorded all used the paper's 128 lasers, so
+    /// `photonav report` reads them as 128; newer ones keep their own count.
+    #[test]
+    fn energy_figures_without_a_laser_count_are_the_papers_128() {
+        let old = r#"{"chip_power_mw": 32.0731, "array_power_w": 4.1053568,
+                      "latency_ps": 191.2046, "energy_nj_per_inference": 0.784963}"#;
+        let e: EnergyFigures = serde_json::from_str(old).unwrap();
+        assert_eq!(e.lasers, 128);
+        let new = serde_json::to_string(&EnergyFigures { lasers: 256, ..e }).unwrap();
+        let e: EnergyFigures = serde_json::from_str(&new).unwrap();
+        assert_eq!(e.lasers, 256);
+    }
+}
