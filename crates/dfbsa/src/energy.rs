@@ -58,6 +58,15 @@ pub struct EnergyReport {
 }
 
 impl EnergyModel {
+    /// The paper's operating point for an array of `devices` lasers (one per layer-2
+    /// neuron of the Actor it runs).
+    pub fn with_devices(devices: usize) -> EnergyModel {
+        EnergyModel {
+            devices,
+            ..EnergyModel::default()
+        }
+    }
+
     /// The same model with the latency taken from `neuron`'s simulated self-pulsation
     /// frequency; errors when it does not self-pulse at its bias.
     pub fn with_frequency_of(mut self, neuron: &Neuron) -> Result<EnergyModel> {

@@ -279,11 +279,7 @@ pub fn run(opts: &RunOptions, on: &mut dyn FnMut(RunEvent)) -> Result<RunOutcome
     on(RunEvent::Stage("laser neuron figures"));
     // One laser per layer-2 neuron: a wider Actor needs a larger array and more power.
     let lasers = actor.config.h2;
-    let energy = dfbsa::EnergyModel {
-        devices: lasers,
-        ..dfbsa::EnergyModel::default()
-    }
-    .report()?;
+    let energy = dfbsa::EnergyModel::with_devices(lasers).report()?;
     crate::laser::demo(&crate::laser::DemoOptions::defaults_into(
         &dir.join("laser"),
     ))?;

@@ -178,11 +178,8 @@ pub fn study(a: &CoinferOptions) -> Result<CoinferStudy> {
     let (layer2_firing, layer2_always_on_channels) = (rec.firing_rate(), rec.always_on_channels());
     let cpu_us = coinfer::energy::cpu_inference_us(&actor, &rec.observations, 2000);
     // One laser per recorded layer-2 channel.
-    let model = EnergyModel {
-        devices: rec.channels(),
-        ..EnergyModel::default()
-    };
-    let energy = coinfer::energy::EnergySummary::new(model.report()?, cpu_us);
+    let photonic = EnergyModel::with_devices(rec.channels()).report()?;
+    let energy = coinfer::energy::EnergySummary::new(photonic, cpu_us);
 
     let label = task_label(&a.task.task);
     let dir = out_dir(&a.out, &format!("coinfer-{label}"))?;
