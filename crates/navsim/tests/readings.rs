@@ -131,6 +131,21 @@ fn clipping_and_sectors() {
     }
 }
 
+#[test]
+fn sectors_skip_nan_readings() {
+    let spec = navsim::LidarSpec {
+        rays: 6,
+        sectors: 3,
+        ..Default::default()
+    };
+    let lidar = navsim::Lidar::new(&spec);
+    // Sector 0: a NaN first, then 2 and 3; sector 1: only NaNs; sector 2: 0.5 after 4.
+    let readings = [f64::NAN, 2.0, f64::NAN, f64::NAN, 4.0, 0.5];
+    let mut out = [7.0; 3];
+    lidar.reduce_sectors(&readings, &mut out);
+    assert_eq!(out, [2.0, f64::INFINITY, 0.5]);
+}
+
 /// parry2d's exact distance along a ray to a rotated cuboid or a ball (the reference).
 fn parry_ray(shape: &navsim::geometry::Shape, o: Vec2, d: Vec2) -> Option<f64> {
     let ray = Ray::new(Vector::new(o.x, o.y), Vector::new(d.x, d.y));
