@@ -139,7 +139,7 @@ fn sectors_skip_nan_readings() {
         ..Default::default()
     };
     let lidar = navsim::Lidar::new(&spec);
-    // Sector 0: a NaN first, then 2 and 3; sector 1: only NaNs; sector 2: 0.5 after 4.
+    // Sector 0: a NaN, then 2; sector 1: only NaNs (+∞, nothing read); sector 2: 4, then 0.5.
     let readings = [f64::NAN, 2.0, f64::NAN, f64::NAN, 4.0, 0.5];
     let mut out = [7.0; 3];
     lidar.reduce_sectors(&readings, &mut out);
