@@ -721,6 +721,16 @@ impl Report {
              inside ± the margin for \"equal\"), **does not hold** when one lies on the other \
              side (below 0; away from 0 for \"equal\"), and **cannot be decided** otherwise.\n"
         );
+        let finished: usize = self.settings.iter().map(|r| r.seeds.len()).sum();
+        let total: usize = self.settings.iter().map(|r| r.seeds_total).sum();
+        if finished < total {
+            // A verdict on part of the seeds can move either way as the rest arrive.
+            let _ = writeln!(
+                s,
+                "**Interim: {finished} of {total} runs finished.** These verdicts can still \
+                 change as the other runs arrive.\n"
+            );
+        }
         let tail = self.judgements(Metric::TailSuccess);
         let fin = self.judgements(Metric::FinalSuccess);
         let label = |name: &str| {
@@ -1113,6 +1123,56 @@ mod tests {
         assert_eq!(run(&[]).refills(), 0);
         assert_eq!(run(&[0.0]).firing(), (0.0, 0.0));
         assert!(run(&[]).firing().0.is_nan());
+    }
+
+    #[test]
+    fn claims_on_an_unfinished_grid_are_marked_interim() {
+        let setting = |name: &str| PlanSetting {
+            name: name.into(),
+            label: name.into(),
+            changes: Vec::new(),
+            paper: None,
+        };
+        let seed = |seed: u64| SeedResult {
+            seed,
+            rows: vec![epoch(1, 0.3)],
+            fraction: 0.2,
+            learning_starts: 5000,
+            final_eval: None,
+        };
+        let report = |b_seeds: u64| Report {
+            plan: Plan {
+                grid: "g.toml".into(),
+                seeds: vec![0, 1],
+                settings: vec![setting("a"), setting("b")],
+                claims: vec![claims::Claim {
+                    text: "a equals b".into(),
+                    best: None,
+                    over: Vec::new(),
+                    same: vec!["a".into(), "b".into()],
+                    margin: Some(0.05),
+                }],
+            },
+            settings: vec![
+                SettingResult::new(setting("a"), 2, (0..2).map(seed).collect()),
+                SettingResult::new(setting("b"), 2, (0..b_seeds).map(seed).collect()),
+            ],
+            unfinished: Vec::new(),
+            final_spec: FinalEvalSpec::default(),
+        };
+        let md = |r: Report| r.markdown(Path::new("abl"));
+        // Three of four runs: the verdicts are flagged as able to change.
+        assert!(
+            md(report(1)).contains("**Interim: 3 of 4 runs finished.**"),
+            "{}",
+            md(report(1))
+        );
+        // All four: no flag.
+        let done = md(report(2));
+        assert!(
+            done.contains("a equals b") && !done.contains("Interim"),
+            "{done}"
+        );
     }
 
     #[test]
