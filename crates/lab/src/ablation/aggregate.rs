@@ -711,6 +711,13 @@ impl Report {
         let _ = writeln!(s);
     }
 
+    /// Finished runs, and runs in the plan.
+    fn run_counts(&self) -> (usize, usize) {
+        let finished = self.settings.iter().map(|r| r.seeds.len()).sum();
+        let total = self.settings.iter().map(|r| r.seeds_total).sum();
+        (finished, total)
+    }
+
     /// The claims section: each claim's verdicts and the differences behind them.
     fn markdown_claims(&self, s: &mut String, l: &Layout) {
         let _ = writeln!(s, "\n{} The paper's claims\n", l.h2());
@@ -721,8 +728,7 @@ impl Report {
              inside ± the margin for \"equal\"), **does not hold** when one lies on the other \
              side (below 0; away from 0 for \"equal\"), and **cannot be decided** otherwise.\n"
         );
-        let finished: usize = self.settings.iter().map(|r| r.seeds.len()).sum();
-        let total: usize = self.settings.iter().map(|r| r.seeds_total).sum();
+        let (finished, total) = self.run_counts();
         if finished < total {
             // A verdict on part of the seeds can move either way as the rest arrive.
             let _ = writeln!(
@@ -874,8 +880,7 @@ impl Report {
     /// The report laid out as `l` says (its own page, or a section of a page).
     fn markdown_with(&self, l: &Layout) -> String {
         let mut s = String::new();
-        let finished: usize = self.settings.iter().map(|r| r.seeds.len()).sum();
-        let total: usize = self.settings.iter().map(|r| r.seeds_total).sum();
+        let (finished, total) = self.run_counts();
         let wall: f64 = self
             .settings
             .iter()
